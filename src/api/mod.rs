@@ -1,0 +1,1 @@
+//! HTTP service: native `/v1` API and OSRM-compatible endpoints.

@@ -1,0 +1,1 @@
+//! Elevation from SRTM `.hgt` tiles: heights for graph vertices and grade profiles.

@@ -1,0 +1,1 @@
+//! Durable fleet batch jobs: a lease-based queue in the database.

@@ -1,0 +1,1 @@
+//! Persistence on sqlx: SQLite by default, PostgreSQL by URL.
