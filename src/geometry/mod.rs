@@ -1,2 +1,4 @@
 //! Road geometry: curves along a polyline (radius, angle, side), turn angle and effective
 //! corner radius at intersections, geodesic helpers, and the rstar snapping index.
+
+pub mod geodesy;
