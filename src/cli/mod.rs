@@ -5,18 +5,35 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod calibrate;
+pub mod cycle;
+pub mod trace_csv;
+pub mod vehicle_arg;
+
 #[derive(Debug, Parser)]
-#[command(name = "ecoroute", version, about = "Eco-routing: which way costs the least energy")]
+#[command(
+    name = "ecoroute",
+    version,
+    about = "Eco-routing: which way costs the least energy"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Energy of a drive trace (CSV) for a vehicle.
+    Cycle(cycle::CycleArgs),
+    /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
+    Calibrate(calibrate::CalibrateArgs),
+}
 
 /// Parses the process arguments and runs the chosen subcommand.
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Cycle(args) => cycle::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
+    }
 }

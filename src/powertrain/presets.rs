@@ -1,0 +1,281 @@
+//! Every built-in vehicle, in one place.
+//!
+//! Besides `volt-2013` (MODEL.md §1), the presets come from the vehicle files of the PyPI
+//! package `fastsim` 2.1.5 (NREL, Apache-2.0), converted to this model's parameters by
+//! `tools/fastsim_presets.py` (which documents each conversion). FASTSim has no coast-down
+//! B term, no gear ratio, tyre cornering stiffness or battery circuit; where a number is not
+//! FASTSim's, its doc comment says where it comes from.
+
+use super::vehicle::{Battery, Combustion, Electric, Motor, Powertrain, Regen, RoadLoad, Vehicle};
+
+const NAMES: &[&str] = &[
+    "volt-2013",
+    "bolt-2017",
+    "leaf-2016",
+    "model3-2022",
+    "fusion-2012",
+];
+
+/// Names of the built-in vehicles.
+pub fn names() -> &'static [&'static str] {
+    NAMES
+}
+
+/// A built-in vehicle by name.
+pub fn get(name: &str) -> Option<Vehicle> {
+    match name {
+        "volt-2013" => Some(volt_2013()),
+        "bolt-2017" => Some(bolt_2017()),
+        "leaf-2016" => Some(leaf_2016()),
+        "model3-2022" => Some(model3_2022()),
+        "fusion-2012" => Some(fusion_2012()),
+        _ => None,
+    }
+}
+
+/// 2013 Chevrolet Volt in charge-depleting mode, exactly MODEL.md §1: thesis tables
+/// 3-1…3-4, except k_w·ω_ref³ = 175 W (the table's 450 W, recalibrated to the
+/// dynamometer figures of table 2-1).
+fn volt_2013() -> Vehicle {
+    Vehicle {
+        name: "volt-2013".into(),
+        source: "MODEL.md §1: thesis tables 3-1..3-4 (2013 Chevrolet Volt, ANL D3 \
+                 dynamometer database), k_w*w_ref^3 = 175 W calibrated (table: 450 W)"
+            .into(),
+        mass_kg: 1814.0,
+        inertial_mass_factor: 1.04,
+        road_load: RoadLoad {
+            a_n: 116.6,
+            b_n_per_mps: 2.87,
+            c_n_per_mps2: 0.330,
+        },
+        cornering_stiffness_n_per_rad: 63_000.0,
+        accessory_w: 750.0,
+        powertrain: Powertrain::Electric(Electric {
+            wheel_radius_m: 0.355,
+            gear_ratio: 7.8,
+            regen: Regen {
+                fraction: 0.88,
+                min_speed_mps: 2.0,
+                max_force_n: 2170.0,
+                max_wheel_torque_nm: 770.0,
+                max_power_w: 45_000.0,
+            },
+            motor: Motor {
+                copper_loss_w: 7000.0,
+                iron_loss_w: 700.0,
+                windage_loss_w: 175.0,
+                constant_loss_w: 275.0,
+                ref_torque_nm: 370.0,
+                ref_speed_radps: 300.0,
+                drag_torque_nm: 1.5,
+                max_torque_nm: 370.0,
+                max_power_w: 111_000.0,
+            },
+            battery: Battery {
+                open_circuit_v: 355.0,
+                internal_resistance_ohm: 0.150,
+                capacity_wh: 16_500.0,
+                initial_soc: 0.719,
+            },
+            charger_efficiency: 0.90,
+        }),
+    }
+}
+
+/// Cornering stiffness of the thesis's Volt (table 3-1); FASTSim has no tyre model, so the
+/// other cars borrow it.
+const THESIS_CORNERING_STIFFNESS_N_PER_RAD: f64 = 63_000.0;
+/// FASTSim models the battery by a round-trip efficiency (0.97), not a circuit: the other
+/// BEVs take the Volt's open-circuit voltage and internal resistance (thesis table 3-4).
+const THESIS_BATTERY_V: f64 = 355.0;
+const THESIS_BATTERY_OHM: f64 = 0.150;
+
+/// FASTSim-derived numbers of a battery-electric car (see `tools/fastsim_presets.py`).
+struct FastsimBev {
+    name: &'static str,
+    source: &'static str,
+    mass_kg: f64,
+    inertial_mass_factor: f64,
+    a_n: f64,
+    c_n_per_mps2: f64,
+    accessory_w: f64,
+    wheel_radius_m: f64,
+    gear_ratio: f64,
+    regen_fraction: f64,
+    traction_force_n: f64,
+    max_power_w: f64,
+    regen_max_power_w: f64,
+    /// k_c·T_ref², k_i·ω_ref, k_w·ω_ref³, C.
+    loss_w: [f64; 4],
+    max_torque_nm: f64,
+    capacity_wh: f64,
+    initial_soc: f64,
+    charger_efficiency: f64,
+}
+
+fn fastsim_bev(b: FastsimBev) -> Vehicle {
+    Vehicle {
+        name: b.name.into(),
+        source: b.source.into(),
+        mass_kg: b.mass_kg,
+        inertial_mass_factor: b.inertial_mass_factor,
+        road_load: RoadLoad {
+            a_n: b.a_n,
+            b_n_per_mps: 0.0,
+            c_n_per_mps2: b.c_n_per_mps2,
+        },
+        cornering_stiffness_n_per_rad: THESIS_CORNERING_STIFFNESS_N_PER_RAD,
+        accessory_w: b.accessory_w,
+        powertrain: Powertrain::Electric(Electric {
+            wheel_radius_m: b.wheel_radius_m,
+            gear_ratio: b.gear_ratio,
+            regen: Regen {
+                fraction: b.regen_fraction,
+                // FASTSim fades regen out below a few mph; the thesis's cut-off stands in.
+                min_speed_mps: 2.0,
+                max_force_n: b.traction_force_n,
+                max_wheel_torque_nm: b.max_torque_nm * b.gear_ratio,
+                max_power_w: b.regen_max_power_w,
+            },
+            motor: Motor {
+                copper_loss_w: b.loss_w[0],
+                iron_loss_w: b.loss_w[1],
+                windage_loss_w: b.loss_w[2],
+                constant_loss_w: b.loss_w[3],
+                ref_torque_nm: b.max_torque_nm,
+                ref_speed_radps: b.max_power_w / b.max_torque_nm,
+                drag_torque_nm: 0.0,
+                max_torque_nm: b.max_torque_nm,
+                max_power_w: b.max_power_w,
+            },
+            battery: Battery {
+                open_circuit_v: THESIS_BATTERY_V,
+                internal_resistance_ohm: THESIS_BATTERY_OHM,
+                capacity_wh: b.capacity_wh,
+                initial_soc: b.initial_soc,
+            },
+            charger_efficiency: b.charger_efficiency,
+        }),
+    }
+}
+
+/// 2017 Chevrolet Bolt EV: PyPI `fastsim` 2.1.5, `fastsim/resources/FASTSim_py_veh_db.csv`
+/// row 17 ("2017 CHEVROLET Bolt"), converted by `tools/fastsim_presets.py`. Final drive
+/// 7.05:1 is the manufacturer's specification (not in FASTSim).
+fn bolt_2017() -> Vehicle {
+    fastsim_bev(FastsimBev {
+        name: "bolt-2017",
+        source: "fastsim 2.1.5 resources/FASTSim_py_veh_db.csv row 17 (2017 CHEVROLET Bolt) \
+                 via tools/fastsim_presets.py; final drive 7.05 (manufacturer); battery \
+                 circuit and cornering stiffness from the thesis Volt",
+        mass_kg: 1757.77,
+        inertial_mass_factor: 1.0164,
+        a_n: 125.88,
+        c_n_per_mps2: 0.4950,
+        accessory_w: 250.0,
+        wheel_radius_m: 0.336,
+        gear_ratio: 7.05,
+        regen_fraction: 0.98,
+        traction_force_n: 8449.4,
+        max_power_w: 150_000.0,
+        regen_max_power_w: 150_000.0,
+        loss_w: [3572.5, 745.8, 0.0, 338.1],
+        max_torque_nm: 402.7,
+        capacity_wh: 60_000.0,
+        initial_soc: 0.98,
+        charger_efficiency: 0.86,
+    })
+}
+
+/// 2016 Nissan Leaf 30 kWh: PyPI `fastsim` 2.1.5, `fastsim/resources/FASTSim_py_veh_db.csv`
+/// row 20 ("2016 Nissan Leaf 30 kWh"), converted by `tools/fastsim_presets.py`. Final drive
+/// 8.19:1 is the manufacturer's specification (not in FASTSim).
+fn leaf_2016() -> Vehicle {
+    fastsim_bev(FastsimBev {
+        name: "leaf-2016",
+        source: "fastsim 2.1.5 resources/FASTSim_py_veh_db.csv row 20 (2016 Nissan Leaf 30 kWh) \
+                 via tools/fastsim_presets.py; final drive 8.19 (manufacturer); battery \
+                 circuit and cornering stiffness from the thesis Volt",
+        mass_kg: 1636.03,
+        inertial_mass_factor: 1.0177,
+        a_n: 128.40,
+        c_n_per_mps2: 0.5207,
+        accessory_w: 250.0,
+        wheel_radius_m: 0.336,
+        gear_ratio: 8.19,
+        regen_fraction: 0.98,
+        traction_force_n: 6628.4,
+        max_power_w: 80_000.0,
+        regen_max_power_w: 80_000.0,
+        loss_w: [2024.5, 217.5, 0.0, 354.4],
+        max_torque_nm: 271.9,
+        capacity_wh: 30_000.0,
+        initial_soc: 0.95,
+        charger_efficiency: 0.86,
+    })
+}
+
+/// 2022 Tesla Model 3 RWD: PyPI `fastsim` 2.1.5,
+/// `fastsim/resources/vehdb/2022_Tesla_Model_3_RWD.csv`, converted by
+/// `tools/fastsim_presets.py`. Final drive 9.04:1 is the manufacturer's specification (not in
+/// FASTSim). Regen power is capped by FASTSim's battery power (201.2 kW).
+fn model3_2022() -> Vehicle {
+    fastsim_bev(FastsimBev {
+        name: "model3-2022",
+        source: "fastsim 2.1.5 resources/vehdb/2022_Tesla_Model_3_RWD.csv via \
+                 tools/fastsim_presets.py; final drive 9.04 (manufacturer); battery circuit \
+                 and cornering stiffness from the thesis Volt",
+        mass_kg: 1752.0,
+        inertial_mass_factor: 1.0166,
+        a_n: 120.31,
+        c_n_per_mps2: 0.3064,
+        accessory_w: 250.0,
+        wheel_radius_m: 0.33435,
+        gear_ratio: 9.04,
+        regen_fraction: 0.98,
+        traction_force_n: 7098.3,
+        max_power_w: 239_000.0,
+        regen_max_power_w: 201_227.0,
+        loss_w: [4778.0, 2459.5, 0.0, 71.3],
+        max_torque_nm: 262.5,
+        capacity_wh: 54_000.0,
+        initial_soc: 0.98,
+        charger_efficiency: 0.86,
+    })
+}
+
+/// 2012 Ford Fusion (gasoline, conventional): PyPI `fastsim` 2.1.5,
+/// `fastsim/resources/vehdb/2012_Ford_Fusion.yaml`, converted by `tools/fastsim_presets.py`:
+/// a Willans line fitted to FASTSim's engine map up to 40 % load, idle fuel = the map's fuel
+/// power at the 700 W accessory load. Fuel energy: FASTSim's 33.7 kWh per US gallon; CO2:
+/// EPA's 8887 g per gallon of gasoline (EPA-420-F-18-008).
+fn fusion_2012() -> Vehicle {
+    Vehicle {
+        name: "fusion-2012".into(),
+        source: "fastsim 2.1.5 resources/vehdb/2012_Ford_Fusion.yaml via \
+                 tools/fastsim_presets.py; CO2 8887 g/gal (EPA-420-F-18-008); cornering \
+                 stiffness from the thesis Volt"
+            .into(),
+        mass_kg: 1644.27,
+        inertial_mass_factor: 1.0188,
+        road_load: RoadLoad {
+            a_n: 112.91,
+            b_n_per_mps: 0.0,
+            c_n_per_mps2: 0.4999,
+        },
+        cornering_stiffness_n_per_rad: THESIS_CORNERING_STIFFNESS_N_PER_RAD,
+        accessory_w: 700.0,
+        powertrain: Powertrain::Combustion(Combustion {
+            driveline_efficiency: 0.875,
+            willans_efficiency: 0.3695,
+            friction_fuel_w: 5464.0,
+            idle_fuel_w: 5763.0,
+            max_power_w: 130_500.0,
+            // 33.7 kWh/gal ÷ 3.785411784 L/gal.
+            fuel_energy_wh_per_l: 8902.6,
+            // 8887 g/gal ÷ 3.785411784 L/gal.
+            co2_g_per_l: 2347.7,
+        }),
+    }
+}
