@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, anyhow, bail};
 use clap::Args;
 
-use super::vehicle_arg::{read_trace_file, resolve_vehicle};
+use super::common::{print_stdout, read_trace_file, resolve_vehicle};
 use crate::powertrain::calibrate::{FitParam, Target, calibrate};
 
 #[derive(Debug, Args)]
@@ -57,8 +57,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         .map(|spec| parse_fit(spec))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let calibration = calibrate(&vehicle, &targets, &params).context("calibration failed")?;
-    println!("{}", serde_json::to_string_pretty(&calibration)?);
-    Ok(())
+    print_stdout(&(serde_json::to_string_pretty(&calibration)? + "\n"))
 }
 
 fn parse_fit(spec: &str) -> anyhow::Result<FitParam> {

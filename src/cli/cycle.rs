@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
-use super::vehicle_arg::{read_trace_file, resolve_vehicle};
+use super::common::{print_stdout, read_trace_file, resolve_vehicle};
 use crate::powertrain::{SimResult, Vehicle, simulate};
 
 #[derive(Debug, Args)]
@@ -27,11 +27,10 @@ pub fn run(args: CycleArgs) -> anyhow::Result<()> {
     let result = simulate(&vehicle, &trace)
         .with_context(|| format!("simulating {}", args.trace.display()))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&result)?);
+        print_stdout(&(serde_json::to_string_pretty(&result)? + "\n"))
     } else {
-        print!("{}", table(&vehicle, &result));
+        print_stdout(&table(&vehicle, &result))
     }
-    Ok(())
 }
 
 /// The human-readable form of a result.

@@ -6,9 +6,9 @@
 use clap::{Parser, Subcommand};
 
 pub mod calibrate;
+pub mod common;
 pub mod cycle;
 pub mod trace_csv;
-pub mod vehicle_arg;
 
 #[derive(Debug, Parser)]
 #[command(

@@ -160,59 +160,56 @@ impl Vehicle {
 
     /// Checks every parameter; the error names the first bad field.
     pub fn validate(&self) -> Result<(), VehicleError> {
-        positive("mass_kg", self.mass_kg)?;
-        at_least("inertial_mass_factor", self.inertial_mass_factor, 1.0)?;
-        non_negative("road_load.a_n", self.road_load.a_n)?;
-        non_negative("road_load.b_n_per_mps", self.road_load.b_n_per_mps)?;
-        non_negative("road_load.c_n_per_mps2", self.road_load.c_n_per_mps2)?;
+        positive(("", "mass_kg"), self.mass_kg)?;
+        at_least(("", "inertial_mass_factor"), self.inertial_mass_factor, 1.0)?;
+        non_negative(("", "road_load.a_n"), self.road_load.a_n)?;
+        non_negative(("", "road_load.b_n_per_mps"), self.road_load.b_n_per_mps)?;
+        non_negative(("", "road_load.c_n_per_mps2"), self.road_load.c_n_per_mps2)?;
         positive(
-            "cornering_stiffness_n_per_rad",
+            ("", "cornering_stiffness_n_per_rad"),
             self.cornering_stiffness_n_per_rad,
         )?;
-        non_negative("accessory_w", self.accessory_w)?;
+        non_negative(("", "accessory_w"), self.accessory_w)?;
         match &self.powertrain {
             Powertrain::Electric(e) => {
                 let p = "powertrain.electric";
-                positive(&format!("{p}.wheel_radius_m"), e.wheel_radius_m)?;
-                positive(&format!("{p}.gear_ratio"), e.gear_ratio)?;
-                efficiency(&format!("{p}.charger_efficiency"), e.charger_efficiency)?;
+                positive((p, "wheel_radius_m"), e.wheel_radius_m)?;
+                positive((p, "gear_ratio"), e.gear_ratio)?;
+                efficiency((p, "charger_efficiency"), e.charger_efficiency)?;
                 let r = &e.regen;
-                unit_interval(&format!("{p}.regen.fraction"), r.fraction)?;
-                non_negative(&format!("{p}.regen.min_speed_mps"), r.min_speed_mps)?;
-                non_negative(&format!("{p}.regen.max_force_n"), r.max_force_n)?;
-                non_negative(
-                    &format!("{p}.regen.max_wheel_torque_nm"),
-                    r.max_wheel_torque_nm,
-                )?;
-                non_negative(&format!("{p}.regen.max_power_w"), r.max_power_w)?;
+                unit_interval((p, "regen.fraction"), r.fraction)?;
+                non_negative((p, "regen.min_speed_mps"), r.min_speed_mps)?;
+                non_negative((p, "regen.max_force_n"), r.max_force_n)?;
+                non_negative((p, "regen.max_wheel_torque_nm"), r.max_wheel_torque_nm)?;
+                non_negative((p, "regen.max_power_w"), r.max_power_w)?;
                 let m = &e.motor;
-                non_negative(&format!("{p}.motor.copper_loss_w"), m.copper_loss_w)?;
-                non_negative(&format!("{p}.motor.iron_loss_w"), m.iron_loss_w)?;
-                non_negative(&format!("{p}.motor.windage_loss_w"), m.windage_loss_w)?;
-                non_negative(&format!("{p}.motor.constant_loss_w"), m.constant_loss_w)?;
-                positive(&format!("{p}.motor.ref_torque_nm"), m.ref_torque_nm)?;
-                positive(&format!("{p}.motor.ref_speed_radps"), m.ref_speed_radps)?;
-                non_negative(&format!("{p}.motor.drag_torque_nm"), m.drag_torque_nm)?;
-                positive(&format!("{p}.motor.max_torque_nm"), m.max_torque_nm)?;
-                positive(&format!("{p}.motor.max_power_w"), m.max_power_w)?;
+                non_negative((p, "motor.copper_loss_w"), m.copper_loss_w)?;
+                non_negative((p, "motor.iron_loss_w"), m.iron_loss_w)?;
+                non_negative((p, "motor.windage_loss_w"), m.windage_loss_w)?;
+                non_negative((p, "motor.constant_loss_w"), m.constant_loss_w)?;
+                positive((p, "motor.ref_torque_nm"), m.ref_torque_nm)?;
+                positive((p, "motor.ref_speed_radps"), m.ref_speed_radps)?;
+                non_negative((p, "motor.drag_torque_nm"), m.drag_torque_nm)?;
+                positive((p, "motor.max_torque_nm"), m.max_torque_nm)?;
+                positive((p, "motor.max_power_w"), m.max_power_w)?;
                 let b = &e.battery;
-                positive(&format!("{p}.battery.open_circuit_v"), b.open_circuit_v)?;
+                positive((p, "battery.open_circuit_v"), b.open_circuit_v)?;
                 positive(
-                    &format!("{p}.battery.internal_resistance_ohm"),
+                    (p, "battery.internal_resistance_ohm"),
                     b.internal_resistance_ohm,
                 )?;
-                positive(&format!("{p}.battery.capacity_wh"), b.capacity_wh)?;
-                efficiency(&format!("{p}.battery.initial_soc"), b.initial_soc)?;
+                positive((p, "battery.capacity_wh"), b.capacity_wh)?;
+                efficiency((p, "battery.initial_soc"), b.initial_soc)?;
             }
             Powertrain::Combustion(c) => {
                 let p = "powertrain.combustion";
-                efficiency(&format!("{p}.driveline_efficiency"), c.driveline_efficiency)?;
-                efficiency(&format!("{p}.willans_efficiency"), c.willans_efficiency)?;
-                non_negative(&format!("{p}.friction_fuel_w"), c.friction_fuel_w)?;
-                non_negative(&format!("{p}.idle_fuel_w"), c.idle_fuel_w)?;
-                positive(&format!("{p}.max_power_w"), c.max_power_w)?;
-                positive(&format!("{p}.fuel_energy_wh_per_l"), c.fuel_energy_wh_per_l)?;
-                non_negative(&format!("{p}.co2_g_per_l"), c.co2_g_per_l)?;
+                efficiency((p, "driveline_efficiency"), c.driveline_efficiency)?;
+                efficiency((p, "willans_efficiency"), c.willans_efficiency)?;
+                non_negative((p, "friction_fuel_w"), c.friction_fuel_w)?;
+                non_negative((p, "idle_fuel_w"), c.idle_fuel_w)?;
+                positive((p, "max_power_w"), c.max_power_w)?;
+                positive((p, "fuel_energy_wh_per_l"), c.fuel_energy_wh_per_l)?;
+                non_negative((p, "co2_g_per_l"), c.co2_g_per_l)?;
             }
         }
         Ok(())
@@ -228,15 +225,25 @@ pub enum VehicleLoadError {
     Invalid(#[from] VehicleError),
 }
 
-fn bad(field: &str, value: f64, problem: &'static str) -> Result<(), VehicleError> {
+/// A field as (prefix, name): the dotted path is only built for an error, so validating a
+/// good vehicle allocates nothing (routing builds accumulators often).
+type Field<'a> = (&'a str, &'a str);
+
+#[cold]
+fn bad((prefix, name): Field<'_>, value: f64, problem: &'static str) -> Result<(), VehicleError> {
+    let field = if prefix.is_empty() {
+        name.to_owned()
+    } else {
+        format!("{prefix}.{name}")
+    };
     Err(VehicleError {
-        field: field.to_owned(),
+        field,
         value,
         problem,
     })
 }
 
-fn positive(field: &str, value: f64) -> Result<(), VehicleError> {
+fn positive(field: Field<'_>, value: f64) -> Result<(), VehicleError> {
     if !value.is_finite() {
         return bad(field, value, "must be finite");
     }
@@ -246,7 +253,7 @@ fn positive(field: &str, value: f64) -> Result<(), VehicleError> {
     Ok(())
 }
 
-fn non_negative(field: &str, value: f64) -> Result<(), VehicleError> {
+fn non_negative(field: Field<'_>, value: f64) -> Result<(), VehicleError> {
     if !value.is_finite() {
         return bad(field, value, "must be finite");
     }
@@ -256,7 +263,7 @@ fn non_negative(field: &str, value: f64) -> Result<(), VehicleError> {
     Ok(())
 }
 
-fn at_least(field: &str, value: f64, min: f64) -> Result<(), VehicleError> {
+fn at_least(field: Field<'_>, value: f64, min: f64) -> Result<(), VehicleError> {
     if !value.is_finite() || value < min {
         return bad(field, value, "must be finite and at least 1");
     }
@@ -264,7 +271,7 @@ fn at_least(field: &str, value: f64, min: f64) -> Result<(), VehicleError> {
 }
 
 /// An efficiency or share in (0, 1].
-fn efficiency(field: &str, value: f64) -> Result<(), VehicleError> {
+fn efficiency(field: Field<'_>, value: f64) -> Result<(), VehicleError> {
     if !(value > 0.0 && value <= 1.0) {
         return bad(field, value, "must be in (0, 1]");
     }
@@ -272,7 +279,7 @@ fn efficiency(field: &str, value: f64) -> Result<(), VehicleError> {
 }
 
 /// A fraction in [0, 1] (zero allowed: e.g. a car without regen).
-fn unit_interval(field: &str, value: f64) -> Result<(), VehicleError> {
+fn unit_interval(field: Field<'_>, value: f64) -> Result<(), VehicleError> {
     if !(0.0..=1.0).contains(&value) {
         return bad(field, value, "must be in [0, 1]");
     }

@@ -1,4 +1,4 @@
-//! `--vehicle NAME|FILE`: a preset by name, or a JSON/TOML vehicle file.
+//! Shared by the powertrain subcommands: `--vehicle NAME|FILE`, trace files, stdout.
 
 use std::path::Path;
 
@@ -40,4 +40,17 @@ pub fn read_trace_file(path: &Path) -> anyhow::Result<crate::powertrain::DriveTr
         &text,
         &path.display().to_string(),
     )?)
+}
+
+/// Writes a command's output to stdout. A closed pipe (`ecoroute … | head`) ends the output
+/// quietly instead of panicking as `println!` would.
+pub fn print_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(e).context("cannot write to stdout")
+        }
+        _ => Ok(()),
+    }
 }
