@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 pub mod calibrate;
 pub mod cycle;
+pub mod synth;
 pub mod trace_csv;
 pub mod vehicle_arg;
 
@@ -27,6 +28,10 @@ pub enum Command {
     Cycle(cycle::CycleArgs),
     /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
     Calibrate(calibrate::CalibrateArgs),
+    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
+    Synth(synth::Args),
+    /// A single corner's share of a stretch's energy against the straights either side.
+    SynthHorizon(synth::HorizonArgs),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -35,5 +40,7 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Cycle(args) => cycle::run(args),
         Command::Calibrate(args) => calibrate::run(args),
+        Command::Synth(args) => synth::run(args),
+        Command::SynthHorizon(args) => synth::run_horizon(args),
     }
 }

@@ -11,13 +11,15 @@ pub mod drivers;
 pub mod plan;
 pub mod road;
 pub mod sample;
+pub mod score;
 
 use thiserror::Error;
 
 pub use driver::{CornerModel, Driver};
-pub use plan::{CornerPlan, Piece, SpeedPlan, State, plan};
+pub use plan::{CornerPlan, Piece, SpeedPlan, State, corner_span_m, plan};
 pub use road::{Corner, Road, RoadSegment, Scenario};
 pub use sample::{StepOptions, StepSink, SynthTrace};
+pub use score::{CornerPenalty, HorizonPoint, corner_penalties, distance_horizon, score};
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SynthError {

@@ -77,7 +77,10 @@ pub trait StepSink {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOptions {
     /// Longest step inside a ramp or a corner. A cruise on one grade with no curvature
-    /// is a single step whatever its length: the powertrain is exact there.
+    /// is a single step whatever its length: the powertrain is exact there. The default
+    /// 0.25 s keeps the energy within about 0.3 % of a 0.1 s trace (1 s steps under-
+    /// estimate by up to 1 %: the powertrain sees only each step's mean speed and
+    /// acceleration, and its losses grow with their squares).
     pub max_step_s: f64,
     /// False drops the cornering rolling resistance (thesis Table 2-2's "only velocity
     /// changes" case) while keeping the corners' speed changes.
@@ -87,7 +90,7 @@ pub struct StepOptions {
 impl Default for StepOptions {
     fn default() -> Self {
         Self {
-            max_step_s: 1.0,
+            max_step_s: 0.25,
             cornering_force: true,
         }
     }
@@ -100,6 +103,14 @@ impl SpeedPlan {
     /// Cornering resistance grows with a_lat², so the step gets the root mean square of
     /// k·v² (Simpson's rule over the step) rather than its mean.
     pub fn drive<S: StepSink>(&self, options: StepOptions, sink: &mut S) {
+        // A zero, negative or NaN step would never finish; 1 ms is finer than any use.
+        let max_step_s = if options.max_step_s >= 1e-3 {
+            options.max_step_s
+        } else if options.max_step_s.is_nan() {
+            StepOptions::default().max_step_s
+        } else {
+            1e-3
+        };
         let mut grade_cursor = 0;
         let mut curved_cursor = 0;
         for piece in &self.pieces {
@@ -110,7 +121,7 @@ impl SpeedPlan {
             let steps = if whole_cruise {
                 1
             } else {
-                (piece.duration_s / options.max_step_s).ceil().max(1.0) as usize
+                (piece.duration_s / max_step_s).ceil().max(1.0) as usize
             };
             let dt_s = piece.duration_s / steps as f64;
             let mut from = piece.state_at(0.0);
@@ -267,7 +278,7 @@ mod tests {
         assert!((tally.rise_m - climb_m).abs() < 0.05, "{}", tally.rise_m);
         // Far fewer steps than a 0.1 s trace.
         assert!(
-            tally.steps * 5 < (plan.duration_s / 0.1) as usize,
+            tally.steps * 2 < (plan.duration_s / 0.1) as usize,
             "{} steps",
             tally.steps
         );
