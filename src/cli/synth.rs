@@ -163,12 +163,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         breakdown: result.breakdown,
         corners: &corners,
     };
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+    let text = if args.json {
+        serde_json::to_string_pretty(&report)? + "\n"
     } else {
-        print!("{}", table(&report));
+        table(&report)
+    };
+    print_out(&text)
+}
+
+/// Writes to stdout; a closed pipe (`| head`) ends the command quietly instead of panicking.
+fn print_out(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(error) if error.kind() != std::io::ErrorKind::BrokenPipe => Err(error.into()),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 fn table(report: &Report) -> String {
@@ -293,7 +306,7 @@ pub fn plot_trace(path: &Path, title: &str, sampled: &SynthTrace) -> anyhow::Res
             "longitudinal acceleration",
             "m/s²",
             &sampled.long_accel_mps2,
-            GREEN,
+            RGBColor(0, 140, 0),
         ),
     ];
     let areas = root.split_evenly((rows.len(), 2));
@@ -390,17 +403,23 @@ pub fn run_horizon(args: HorizonArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.plot {
         plot_horizon(path, &cases).with_context(|| format!("plotting {}", path.display()))?;
     }
+    let mut text = String::new();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&cases)?);
+        text = serde_json::to_string_pretty(&cases)? + "\n";
     } else {
         for case in &cases {
-            println!("{}", case.case);
+            let _ = writeln!(text, "{}", case.case);
             for p in &case.points {
-                println!("  {:>6.0} m  {:>6.2} %", p.straight_m, 100.0 * p.share);
+                let _ = writeln!(
+                    text,
+                    "  {:>6.0} m  {:>6.2} %",
+                    p.straight_m,
+                    100.0 * p.share
+                );
             }
         }
     }
-    Ok(())
+    print_out(&text)
 }
 
 fn plot_horizon(path: &Path, cases: &[HorizonCase]) -> anyhow::Result<()> {
