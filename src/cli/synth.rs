@@ -287,13 +287,21 @@ fn padded_range(values: &[f64]) -> std::ops::Range<f64> {
     low..high + 0.05 * span
 }
 
-/// Speed, curvature, lateral and longitudinal acceleration (rows) against time and
-/// distance (columns), as thesis Figures 2-4, 2-6, 2-8 and 3-14…3-21 show them.
+/// Speed, curvature, lateral, longitudinal and resultant acceleration (rows) against time
+/// and distance (columns), as thesis Figures 2-4, 2-6, 2-8 and 3-14…3-21 show them.
 pub fn plot_trace(path: &Path, title: &str, sampled: &SynthTrace) -> anyhow::Result<()> {
-    let root = SVGBackend::new(path, (1400, 1500)).into_drawing_area();
+    let root = SVGBackend::new(path, (1400, 1800)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, ("sans-serif", 24))?;
-    let rows: [(&str, &str, &[f64], RGBColor); 4] = [
+    // Figure 2-8/2-9: the resultant shows whether turning and braking overlap.
+    let resultant: Vec<f64> = sampled
+        .trace
+        .lat_accel_mps2
+        .iter()
+        .zip(&sampled.long_accel_mps2)
+        .map(|(lat, long)| lat.hypot(*long))
+        .collect();
+    let rows: [(&str, &str, &[f64], RGBColor); 5] = [
         ("speed", "m/s", &sampled.trace.speed_mps, BLUE),
         ("curvature", "1/m", &sampled.curvature_per_m, MAGENTA),
         (
@@ -308,6 +316,7 @@ pub fn plot_trace(path: &Path, title: &str, sampled: &SynthTrace) -> anyhow::Res
             &sampled.long_accel_mps2,
             RGBColor(0, 140, 0),
         ),
+        ("resultant acceleration", "m/s²", &resultant, BLACK),
     ];
     let areas = root.split_evenly((rows.len(), 2));
     let columns: [(&str, &[f64]); 2] = [

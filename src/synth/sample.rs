@@ -73,6 +73,10 @@ pub trait StepSink {
     fn step(&mut self, dt_s: f64, v_prev_mps: f64, v_mps: f64, grade: f64, lat_accel_mps2: f64);
 }
 
+/// Step length under constant acceleration (or cruise through a corner or across grade
+/// changes), as a multiple of `StepOptions::max_step_s`.
+const STEADY_STEP_FACTOR: f64 = 4.0;
+
 /// How to step a plan into a sink.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOptions {
@@ -114,14 +118,33 @@ impl SpeedPlan {
         let mut grade_cursor = 0;
         let mut curved_cursor = 0;
         for piece in &self.pieces {
+            if piece.is_cruise() && piece.v0_mps > 0.0 {
+                self.drive_cruise(
+                    piece,
+                    STEADY_STEP_FACTOR * max_step_s,
+                    options.cornering_force,
+                    sink,
+                    &mut grade_cursor,
+                    &mut curved_cursor,
+                );
+                continue;
+            }
             let end = piece.end();
             let whole_cruise = piece.is_cruise()
                 && self.single_grade(piece.s0_m, end.s_m, &mut grade_cursor)
                 && !self.is_curved(piece.s0_m, end.s_m, &mut curved_cursor);
+            // Under constant acceleration the powertrain's mean-speed step errs only
+            // through the road load's curvature in v, so such pieces take longer steps;
+            // jerk phases, where acceleration itself varies, take `max_step_s`.
+            let piece_step_s = if piece.jerk_mps3 == 0.0 {
+                STEADY_STEP_FACTOR * max_step_s
+            } else {
+                max_step_s
+            };
             let steps = if whole_cruise {
                 1
             } else {
-                (piece.duration_s / max_step_s).ceil().max(1.0) as usize
+                (piece.duration_s / piece_step_s).ceil().max(1.0) as usize
             };
             let dt_s = piece.duration_s / steps as f64;
             let mut from = piece.state_at(0.0);
@@ -147,6 +170,62 @@ impl SpeedPlan {
                 sink.step(dt_s, from.v_mps, to.v_mps, grade, lat);
                 from = to;
             }
+        }
+    }
+
+    /// A cruise: one step per stretch of one grade and no curvature (the powertrain is
+    /// exact at constant speed), steps of at most `step_s` through curves.
+    fn drive_cruise<S: StepSink>(
+        &self,
+        piece: &super::plan::Piece,
+        step_s: f64,
+        cornering_force: bool,
+        sink: &mut S,
+        grade_cursor: &mut usize,
+        curved_cursor: &mut usize,
+    ) {
+        let v = piece.v0_mps;
+        let end_m = piece.s0_m + v * piece.duration_s;
+        let mut s_m = piece.s0_m;
+        while s_m < end_m {
+            self.seek_segment(s_m, grade_cursor);
+            let segment = &self.segments[*grade_cursor];
+            let mut next_m = end_m.min(segment.end_m);
+            while *curved_cursor < self.curved.len() && self.curved[*curved_cursor].end_m <= s_m {
+                *curved_cursor += 1;
+            }
+            let mut curved = false;
+            if let Some(stretch) = self.curved.get(*curved_cursor) {
+                if stretch.start_m > s_m {
+                    next_m = next_m.min(stretch.start_m);
+                } else {
+                    curved = true;
+                    next_m = next_m.min(stretch.end_m);
+                }
+            }
+            // Past the road's end by rounding: finish in one go rather than loop.
+            if next_m <= s_m {
+                next_m = end_m;
+            }
+            let span_s = (next_m - s_m) / v;
+            if curved && cornering_force {
+                let steps = (span_s / step_s).ceil().max(1.0) as usize;
+                let dt_s = span_s / steps as f64;
+                let ds_m = v * dt_s;
+                let lat = |at_m: f64| {
+                    let a = self.curvature_at(at_m) * v * v;
+                    a * a
+                };
+                for step in 0..steps {
+                    let from_m = s_m + ds_m * step as f64;
+                    let square =
+                        (lat(from_m) + 4.0 * lat(from_m + ds_m / 2.0) + lat(from_m + ds_m)) / 6.0;
+                    sink.step(dt_s, v, v, segment.grade, square.sqrt());
+                }
+            } else {
+                sink.step(span_s, v, v, segment.grade, 0.0);
+            }
+            s_m = next_m;
         }
     }
 
