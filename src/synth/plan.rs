@@ -763,4 +763,103 @@ mod tests {
         let before = plan.state_at_time(t_in - 1.0);
         assert!(before.v_mps > 6.706 + 0.1);
     }
+
+    mod random_roads {
+        use super::*;
+        use crate::synth::RoadSegment;
+        use proptest::prelude::*;
+
+        fn road_strategy() -> impl Strategy<Value = Road> {
+            let segments =
+                prop::collection::vec((1.0..800.0f64, 2.0..35.0f64, -0.08..0.08f64), 1..6);
+            let corners = prop::collection::vec(
+                (
+                    0.0..1.0f64,
+                    3.0..2000.0f64,
+                    1.0..180.0f64,
+                    prop::option::of(1.0..30.0f64),
+                ),
+                0..8,
+            );
+            let stops = prop::collection::vec(0.0..1.0f64, 0..4);
+            (
+                segments,
+                corners,
+                stops,
+                0.0..5.0f64,
+                0.0..20.0f64,
+                0.0..20.0f64,
+            )
+                .prop_map(|(segments, corners, stops, dwell, start, end)| {
+                    let segments: Vec<RoadSegment> = segments
+                        .into_iter()
+                        .map(|(length_m, speed_limit_mps, grade)| RoadSegment {
+                            length_m,
+                            speed_limit_mps,
+                            grade,
+                        })
+                        .collect();
+                    let length_m: f64 = segments.iter().map(|s| s.length_m).sum();
+                    Road {
+                        segments,
+                        corners: corners
+                            .into_iter()
+                            .map(|(at, radius_m, angle_deg, speed_mps)| Corner {
+                                at_m: at * length_m,
+                                radius_m,
+                                angle_deg,
+                                speed_mps,
+                            })
+                            .collect(),
+                        stops_at_m: stops.into_iter().map(|at| at * length_m).collect(),
+                        stop_dwell_s: dwell,
+                        start_speed_mps: start,
+                        end_speed_mps: end,
+                    }
+                })
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(200))]
+            /// Any valid road plans: the road is covered exactly, speed and acceleration are
+            /// continuous, limits, corner speeds and stops are kept, peaks are respected.
+            #[test]
+            fn any_road_plans_within_its_limits(road in road_strategy(), preset in 0usize..4) {
+                let driver = drivers::get(drivers::names()[preset]).unwrap();
+                let plan = plan(&road, &driver).unwrap();
+                check_continuity(&plan);
+                let end = plan.pieces.last().map_or(0.0, |p| p.end().s_m);
+                prop_assert!((end - road.length_m()).abs() < 1e-6, "ends at {end}");
+                for &stop_m in &road.stops_at_m {
+                    prop_assert!(plan.speed_at_distance(stop_m) < 1e-6);
+                }
+                for piece in &plan.pieces {
+                    for k in 0..=4 {
+                        let state = piece.state_at(piece.duration_s * f64::from(k) / 4.0);
+                        let limit = segment_at(&plan.segments, state.s_m).speed_limit_mps;
+                        let limit_before = segment_at(&plan.segments, (state.s_m - 1e-6).max(0.0))
+                            .speed_limit_mps;
+                        prop_assert!(state.v_mps <= limit.max(limit_before) + 1e-6);
+                        prop_assert!(state.a_mps2 <= driver.accel_peak_mps2 + 1e-9);
+                        prop_assert!(state.a_mps2 >= -driver.decel_peak_mps2 - 1e-9);
+                    }
+                }
+                let corner_ceiling = |corner: &CornerPlan| match driver.corner_model {
+                    CornerModel::NineRegion => (corner.start_m, corner.end_m),
+                    CornerModel::SevenRegion => (corner.entry_end_m, corner.exit_start_m),
+                };
+                for corner in plan.corners.iter().filter(|c| c.slows) {
+                    let (from_m, to_m) = corner_ceiling(corner);
+                    let (from_m, to_m) = (from_m.max(0.0), to_m.min(road.length_m()));
+                    for k in 0..=8 {
+                        let s_m = from_m + (to_m - from_m) * f64::from(k) / 8.0;
+                        let v = plan.speed_at_distance(s_m);
+                        prop_assert!(v <= corner.target_speed_mps + 1e-6, "{v} at {s_m}");
+                    }
+                }
+                let trace = plan.sample(0.5);
+                prop_assert!(trace.trace.validate().is_ok());
+            }
+        }
+    }
 }

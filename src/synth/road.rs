@@ -56,6 +56,9 @@ pub struct Road {
 
 /// Largest speed limit accepted: 100 m/s is 360 km/h, anything above is a unit mistake.
 const MAX_SPEED_MPS: f64 = 100.0;
+/// Slowest speed limit or corner speed accepted: below walking pace is a unit mistake, and
+/// would make a drive of absurd duration.
+const MIN_SPEED_MPS: f64 = 0.5;
 /// Steepest grade accepted (rise over run); public roads stay well below 40 %.
 const MAX_GRADE: f64 = 0.5;
 
@@ -121,9 +124,9 @@ impl Road {
             check_range(
                 || format!("segments[{i}].speed_limit_mps"),
                 segment.speed_limit_mps,
-                0.0,
+                MIN_SPEED_MPS,
                 MAX_SPEED_MPS,
-                false,
+                true,
             )?;
             check_range(
                 || format!("segments[{i}].grade"),
@@ -190,9 +193,9 @@ pub(crate) fn validate_corner(i: usize, corner: &Corner, length_m: f64) -> Resul
         check_range(
             || format!("corners[{i}].speed_mps"),
             speed_mps,
-            0.0,
+            MIN_SPEED_MPS,
             MAX_SPEED_MPS,
-            false,
+            true,
         )?;
     }
     Ok(())
@@ -271,9 +274,9 @@ impl Scenario {
             check_range(
                 || "speed_limit_mps".into(),
                 limit,
-                0.0,
+                MIN_SPEED_MPS,
                 MAX_SPEED_MPS,
-                false,
+                true,
             )?;
             vec![(0.0, limit)]
         } else {
@@ -295,9 +298,9 @@ impl Scenario {
                 check_range(
                     || format!("speed_zones[{i}].speed_limit_mps"),
                     zone.speed_limit_mps,
-                    0.0,
+                    MIN_SPEED_MPS,
                     MAX_SPEED_MPS,
-                    false,
+                    true,
                 )?;
                 zones.push((zone.from_m, zone.speed_limit_mps));
             }

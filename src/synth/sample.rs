@@ -17,7 +17,10 @@ pub struct SynthTrace {
 impl SpeedPlan {
     /// Samples every `dt_s` from 0, plus the final instant. Grade and curvature are
     /// read where the car is; lateral acceleration is k·v² (thesis eq. 2-3).
+    /// A `dt_s` below 1 ms (or NaN) is taken as 1 ms (0.1 s for NaN), so a bad step can
+    /// neither hang nor exhaust memory.
     pub fn sample(&self, dt_s: f64) -> SynthTrace {
+        let dt_s = if dt_s.is_nan() { 0.1 } else { dt_s.max(1e-3) };
         let steps = (self.duration_s / dt_s).floor() as usize;
         let mut times: Vec<f64> = (0..=steps).map(|i| i as f64 * dt_s).collect();
         match times.last_mut() {
