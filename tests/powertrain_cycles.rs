@@ -126,3 +126,46 @@ fn calibration_from_the_table_value_lands_near_the_model_value() {
     let best = objective(windage);
     assert!(best <= objective(windage + 1.0) && best <= objective(windage - 1.0));
 }
+
+/// The thesis calibrated several coefficients at once (motor losses, accessory load, regen
+/// fraction: MODEL.md §1). Fitting k_w·ω_ref³ together with the regen fraction — the
+/// other term the driving cycles separate well — lands on MODEL.md's 175 W.
+#[test]
+fn calibrating_windage_with_the_regen_fraction_lands_on_the_model_value() {
+    let table = with_param(&presets::get("volt-2013").unwrap(), WINDAGE, 450.0).unwrap();
+    let traces: Vec<DriveTrace> = CYCLES.iter().map(|c| cycle(c)).collect();
+    let targets: Vec<Target<'_>> = CYCLES
+        .iter()
+        .zip(&traces)
+        .zip(DYNO_AC_WH_PER_MI)
+        .map(|((name, trace), ac)| Target {
+            name,
+            trace,
+            ac_wh_per_mi: ac,
+        })
+        .collect();
+    let fit = calibrate(
+        &table,
+        &targets,
+        &[
+            FitParam {
+                name: "windage_loss_w".into(),
+                bounds: Some((0.0, 1000.0)),
+            },
+            FitParam {
+                name: "regen.fraction".into(),
+                bounds: Some((0.5, 1.0)),
+            },
+        ],
+    )
+    .unwrap();
+    let windage = get_param(&fit.vehicle, WINDAGE).unwrap();
+    eprintln!(
+        "windage {windage:.1} W, regen fraction {:.3}",
+        fit.params[1].fitted
+    );
+    assert!((166.0..=184.0).contains(&windage), "{windage}");
+    for r in &fit.residuals {
+        assert!(r.rel_error.abs() < 0.01, "{r:?}");
+    }
+}
