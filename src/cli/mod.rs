@@ -6,7 +6,11 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(name = "ecoroute", version, about = "Eco-routing: which way costs the least energy")]
+#[command(
+    name = "ecoroute",
+    version,
+    about = "Eco-routing: which way costs the least energy"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,

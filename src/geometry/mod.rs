@@ -1,4 +1,7 @@
 //! Road geometry: curves along a polyline (radius, angle, side), turn angle and effective
 //! corner radius at intersections, geodesic helpers, and the rstar snapping index.
 
+pub mod curves;
 pub mod geodesy;
+pub mod snap;
+pub mod turns;

@@ -1,0 +1,1087 @@
+//! Curves along a road polyline: where they are, how long, their radius, angle and side.
+//!
+//! Method (all lengths in metres, in a local equirectangular projection of the shape):
+//!
+//! 1. Resample the polyline at a fixed spacing (`resample_spacing_m`, shrunk a little so
+//!    that it divides the length exactly; the sampling is then symmetric, and detecting on
+//!    the reversed shape gives the mirrored result).
+//! 2. Heading of each resampled step, unwrapped; smoothed twice with a moving average of
+//!    half the smoothing window (a triangular kernel `smoothing_window_m` wide, widened to
+//!    2.5 input segments on coarsely drawn shapes so a single vertex's corner becomes a
+//!    ramp). Curvature is the derivative of the smoothed heading, i.e. the raw curvature
+//!    convolved with that kernel. The kernel is symmetric, so the smoothed curvature of a
+//!    constant-radius arc crosses half its plateau exactly at the arc's ends.
+//! 3. Runs: stretches where |curvature| ≥ 1/`max_radius_m` with one sign, extended outward
+//!    (hysteresis) while the curvature keeps its sign and stays above a quarter of that
+//!    threshold. Runs of one sign that touch are merged; a sign change always splits.
+//! 4. Angle: the smoothed heading after the run minus the one before. Smoothing conserves
+//!    the total heading change, so this is exact once the run spans the kernel's spread, and
+//!    robust to vertex noise (it averages the heading of the straights either side).
+//!    Runs under `min_angle_deg` are dropped: that is the noise filter, since vertex jitter
+//!    of a few decimetres cannot turn a road by 10° (that needs metres of lateral drift).
+//! 5. Arc: the core of the run, where |curvature| ≥ half its peak, recomputed with a window
+//!    matched to the run (a tight corner is shorter than the detection window). Radius: a
+//!    geometric least-squares circle fit to the input vertices in the core when there are at
+//!    least [`MIN_FIT_POINTS`] of them and the fit is consistent, else arc length / angle.
+//!    Curves whose radius exceeds `max_radius_m` are dropped.
+
+use crate::geometry::geodesy::{LocalProjection, polyline_length_m};
+use crate::graph::{EdgeCurve, Side};
+
+/// Vertices needed in a curve's core before the circle fit is trusted over length/angle.
+pub const MIN_FIT_POINTS: usize = 4;
+
+/// Thresholds of [`detect_curves`]. The defaults suit OSM car roads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurveParams {
+    /// Spacing of the resampled polyline. Default 2 m: fine enough for a 10 m radius corner
+    /// (a 90° one is 16 m of arc), cheap enough for a whole country.
+    pub resample_spacing_m: f64,
+    /// Width of the triangular smoothing kernel on heading. Default 30 m: averages out
+    /// ±0.5 m vertex jitter on shapes drawn every 2 m; a tight corner shorter than the
+    /// kernel is still measured, since the radius comes from a fit to the vertices, not
+    /// from the smoothed curvature.
+    pub smoothing_window_m: f64,
+    /// A curve must turn at least this much in total. Default 10°.
+    pub min_angle_deg: f64,
+    /// Curves flatter than this are not curves. Default 1000 m: at 30 m/s that is 0.9 m/s²
+    /// of lateral acceleration, below what makes a driver slow down (MODEL.md §2), while
+    /// 500 m highway curves must still be found.
+    pub max_radius_m: f64,
+    /// Runs of curvature that turn less than this are taken as vertex noise and ignored
+    /// before neighbouring runs are merged. Default 3°: above what ±0.5 m of vertex
+    /// jitter turns the smoothed heading by, below any curve worth reporting.
+    pub noise_angle_deg: f64,
+    /// Curves tighter than this are reported at this radius (a fit on a few metres of
+    /// geometry can degenerate). Default 3 m.
+    pub min_radius_m: f64,
+}
+
+impl Default for CurveParams {
+    fn default() -> Self {
+        Self {
+            resample_spacing_m: 2.0,
+            smoothing_window_m: 30.0,
+            min_angle_deg: 10.0,
+            max_radius_m: 1000.0,
+            noise_angle_deg: 3.0,
+            min_radius_m: 3.0,
+        }
+    }
+}
+
+/// Curves along `shape_lonlat` (travel order), sorted by offset.
+pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<EdgeCurve> {
+    let Some(line) = Polyline::new(shape_lonlat) else {
+        return Vec::new();
+    };
+    if params.resample_spacing_m.is_nan()
+        || params.resample_spacing_m <= 0.0
+        || params.smoothing_window_m.is_nan()
+        || params.smoothing_window_m <= 0.0
+    {
+        return Vec::new();
+    }
+    let steps = (line.length_m / params.resample_spacing_m).ceil().max(1.0) as usize;
+    if steps < 3 {
+        return Vec::new();
+    }
+    let ds = line.length_m / steps as f64;
+    let samples: Vec<[f64; 2]> = (0..=steps).map(|j| line.point_at(j as f64 * ds)).collect();
+    // Heading of step j (between samples j and j+1), unwrapped.
+    let mut heading = Vec::with_capacity(steps);
+    for w in samples.windows(2) {
+        let h = (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]);
+        heading.push(match heading.last() {
+            Some(&prev) => unwrap_near(h, prev),
+            None => h,
+        });
+    }
+    let window_m = params.smoothing_window_m.max(2.5 * line.median_segment_m);
+    let fine = detect_at(&line, &samples, &heading, ds, window_m, params);
+    // Flat curves need a wider window to rise above vertex noise (their curvature is small,
+    // the noise's falls with the window squared): a second pass at LARGE_WINDOW_FACTOR
+    // times the window, whose curves replace the fine ones they overlap when their radius
+    // is at least that wider window (so the wide kernel is short against the arc).
+    let coarse_window_m = LARGE_WINDOW_FACTOR * window_m;
+    if line.length_m < 2.0 * coarse_window_m {
+        return fine;
+    }
+    let coarse: Vec<EdgeCurve> = detect_at(&line, &samples, &heading, ds, coarse_window_m, params)
+        .into_iter()
+        .filter(|c| f64::from(c.radius_m) >= coarse_window_m)
+        .collect();
+    let span = |c: &EdgeCurve| {
+        let half = f64::from(c.arc_length_m) / 2.0;
+        (f64::from(c.offset_m) - half, f64::from(c.offset_m) + half)
+    };
+    let mut curves: Vec<EdgeCurve> = fine
+        .into_iter()
+        .filter(|f| {
+            let (a0, a1) = span(f);
+            coarse.iter().all(|c| {
+                let (b0, b1) = span(c);
+                a1 < b0 || b1 < a0
+            })
+        })
+        .chain(coarse.iter().copied())
+        .collect();
+    curves.sort_by(|a, b| a.offset_m.total_cmp(&b.offset_m));
+    curves
+}
+
+/// Wide-window pass for flat curves, as a multiple of the smoothing window.
+const LARGE_WINDOW_FACTOR: f64 = 4.0;
+
+/// One detection pass with a smoothing window of `window_m`.
+fn detect_at(
+    line: &Polyline,
+    samples: &[[f64; 2]],
+    heading: &[f64],
+    ds: f64,
+    window_m: f64,
+    params: &CurveParams,
+) -> Vec<EdgeCurve> {
+    let steps = heading.len();
+    let detect_window_m = window_m.min(line.length_m / 2.0);
+    let smooth_h = smooth_triangle(heading, detect_window_m / ds);
+    let curvature = derivative(&smooth_h, ds);
+
+    let k_on = 1.0 / params.max_radius_m;
+    let k_off = k_on / 4.0;
+    let turned = |first: usize, last: usize| smooth_h[last + 1] - smooth_h[first];
+    // Mean turning rate of a run, per metre: its turn over its length less the kernel's
+    // spread (the run spans the arc plus about one window).
+    let rate = |first: usize, last: usize| {
+        let len_m = (last + 1 - first) as f64 * ds;
+        turned(first, last).abs() / (len_m - detect_window_m).max(len_m / 3.0)
+    };
+    // Same-sign runs `a` then `b` belong to one curve when the road keeps turning their way
+    // through the gap at no less than half the faster one's rate (noise dips inside a long
+    // flat arc); a weak same-sign wiggle beyond a tight corner does not qualify.
+    let continues = |a: (usize, usize), b: (usize, usize)| {
+        let sign = turned(a.0, a.1).signum();
+        if turned(b.0, b.1).signum() != sign {
+            return false;
+        }
+        let gap_m = b.0.saturating_sub(a.1 + 1) as f64 * ds;
+        let gap_turn = (smooth_h[b.0.max(a.1 + 1)] - smooth_h[a.1 + 1]) * sign;
+        gap_turn >= 0.5 * rate(a.0, a.1).max(rate(b.0, b.1)) * gap_m
+    };
+    // Seed runs; drop the ones that turn less than vertex noise can; merge what belongs
+    // together, also across a short opposite wiggle that is no curve itself.
+    let noise_rad = params.noise_angle_deg.to_radians();
+    let min_angle_rad = params.min_angle_deg.to_radians();
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let max_extend = (detect_window_m / 2.0 / ds).ceil() as usize + 1;
+    for run in find_runs(&curvature, k_on, k_off, max_extend) {
+        if turned(run.0, run.1).abs() < noise_rad {
+            continue;
+        }
+        let n = runs.len();
+        if n >= 1 && continues(runs[n - 1], run) {
+            runs[n - 1].1 = run.1;
+        } else if n >= 2
+            && turned(runs[n - 1].0, runs[n - 1].1).abs() < min_angle_rad
+            && continues(runs[n - 2], run)
+        {
+            runs.pop();
+            runs[n - 2].1 = run.1;
+        } else {
+            runs.push(run);
+        }
+    }
+    // What turns too little is no curve, and must not cut short its neighbours' straights.
+    runs.retain(|r| turned(r.0, r.1).abs() >= min_angle_rad);
+    // Headings at the runs' ends. Where two runs of opposite sign meet (an S-bend's
+    // inflection) the smoothed heading is a rounded peak: the triangular kernel (mean
+    // |offset| W/6) pulls it back by the mean curvature either side times W/6. Undo that.
+    let mut h_start: Vec<f64> = runs.iter().map(|r| smooth_h[r.0]).collect();
+    let mut h_end: Vec<f64> = runs.iter().map(|r| smooth_h[r.1 + 1]).collect();
+    for i in 1..runs.len() {
+        let (a, b) = (runs[i - 1], runs[i]);
+        let sign = turned(a.0, a.1).signum();
+        if b.0 <= a.1 + 2 && turned(b.0, b.1).signum() == -sign {
+            let bias = (rate(a.0, a.1) + rate(b.0, b.1)) / 2.0 * detect_window_m / 6.0;
+            h_end[i - 1] += sign * bias;
+            h_start[i] += sign * bias;
+        }
+    }
+    let mut curves = Vec::new();
+    let tangent_samples = (2.0 * detect_window_m / ds).ceil() as usize;
+    for (r, &(first, last)) in runs.iter().enumerate() {
+        // The straights either side: from the previous run's end (or the shape's start) to
+        // this run's start, at most two windows long; likewise after.
+        let before_from = r.checked_sub(1).map_or(0, |p| runs[p].1 + 2);
+        let before = tangent(
+            samples,
+            first.saturating_sub(tangent_samples).max(before_from),
+            first,
+            h_start[r],
+        );
+        let after_to = runs.get(r + 1).map_or(steps, |n| n.0);
+        let after = tangent(
+            samples,
+            last + 2,
+            (last + 2 + tangent_samples).min(after_to).max(last + 2),
+            h_end[r],
+        );
+        // Angle: the run's smoothed turn, refined by the straights' directions when both
+        // are well measured (the turn may exceed 180°, so unwrap near the run's value).
+        let mut turned_rad = h_end[r] - h_start[r];
+        let min_straight_m = detect_window_m / 2.0;
+        if before.length_m >= min_straight_m && after.length_m >= min_straight_m {
+            let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
+                .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
+            let refined = unwrap_near(between, turned_rad);
+            if (refined - turned_rad).abs() < 0.5 {
+                turned_rad = refined;
+            }
+        }
+        let angle_deg = turned_rad.abs().to_degrees();
+        if angle_deg < params.min_angle_deg {
+            continue;
+        }
+        let middle_m = half_turn_position(&smooth_h, ds, first, last);
+        let from_m = first as f64 * ds;
+        let to_m = ((last + 2) as f64 * ds).min(line.length_m);
+        let vertices = line.vertices_between(from_m, to_m);
+        let mut fitted = fit_tangent_arc(vertices, &before, &after, params);
+        // The run reaches half a window past the arc on either side, so the first straights
+        // stop short of it. Refit them from the tangent points the fit implies, right up to
+        // the arc (still within the neighbouring runs), and fit again.
+        for _ in 0..2 {
+            let Some(radius_m) = fitted else { break };
+            let half_arc_m = radius_m * turned_rad.abs() / 2.0;
+            let arc_first = (((middle_m - half_arc_m) / ds).floor().max(0.0) as usize).max(first);
+            let arc_last = (((middle_m + half_arc_m) / ds).ceil() as usize).min(last + 2);
+            let before = tangent(
+                samples,
+                arc_first.saturating_sub(tangent_samples).max(before_from),
+                arc_first,
+                h_start[r],
+            );
+            let after = tangent(
+                samples,
+                arc_last,
+                (arc_last + tangent_samples).min(after_to).max(arc_last),
+                h_end[r],
+            );
+            if before.length_m >= min_straight_m && after.length_m >= min_straight_m {
+                let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
+                    .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
+                let refined = unwrap_near(between, turned_rad);
+                if (refined - turned_rad).abs() < 0.5 {
+                    turned_rad = refined;
+                }
+            }
+            match fit_tangent_arc(vertices, &before, &after, params) {
+                Some(r) => fitted = Some(r),
+                None => break,
+            }
+        }
+        let angle_deg = turned_rad.abs().to_degrees();
+        if angle_deg < params.min_angle_deg {
+            continue;
+        }
+        let Some(radius_m) = fitted.or_else(|| {
+            fit_radius(
+                line,
+                heading,
+                ds,
+                (first, last),
+                turned_rad.abs(),
+                middle_m,
+                detect_window_m,
+            )
+        }) else {
+            continue;
+        };
+        if radius_m > params.max_radius_m {
+            continue;
+        }
+        let radius_m = radius_m.max(params.min_radius_m);
+        let to_geodesic = line.geodesic_per_planar;
+        curves.push(EdgeCurve {
+            offset_m: (middle_m * to_geodesic) as f32,
+            arc_length_m: (radius_m * turned_rad.abs() * to_geodesic) as f32,
+            radius_m: (radius_m * to_geodesic) as f32,
+            angle_deg: angle_deg as f32,
+            // Local frame is east/north: a positive heading change is counter-clockwise,
+            // i.e. a left-hand bend.
+            side: if turned_rad > 0.0 {
+                Side::Left
+            } else {
+                Side::Right
+            },
+        });
+    }
+    curves
+}
+
+/// The curves of the opposite direction of travel on an edge of `edge_length_m`: same
+/// radius, angle and length, offsets measured from the other end, side swapped, order
+/// reversed. Equivalent (to resampling precision) to calling [`detect_curves`] on the
+/// reversed shape, because the detection is symmetric in the direction of travel.
+pub fn reverse_curves(curves: &[EdgeCurve], edge_length_m: f32) -> Vec<EdgeCurve> {
+    curves
+        .iter()
+        .rev()
+        .map(|c| EdgeCurve {
+            offset_m: (edge_length_m - c.offset_m).max(0.0),
+            side: match c.side {
+                Side::Left => Side::Right,
+                Side::Right => Side::Left,
+            },
+            ..*c
+        })
+        .collect()
+}
+
+/// The polyline in local metres with cumulative distances.
+struct Polyline {
+    points: Vec<[f64; 2]>,
+    cumulative_m: Vec<f64>,
+    length_m: f64,
+    median_segment_m: f64,
+    /// Ratio of geodesic to projected length, to report geodesic offsets and lengths.
+    geodesic_per_planar: f64,
+}
+
+impl Polyline {
+    fn new(shape_lonlat: &[[f64; 2]]) -> Option<Self> {
+        let first = *shape_lonlat.first()?;
+        if shape_lonlat
+            .iter()
+            .any(|p| !p[0].is_finite() || !p[1].is_finite())
+        {
+            return None;
+        }
+        let proj = LocalProjection::new(first);
+        let mut points: Vec<[f64; 2]> = Vec::with_capacity(shape_lonlat.len());
+        for &p in shape_lonlat {
+            let q = proj.to_local(p);
+            // Repeated vertices carry no direction.
+            if points.last().is_none_or(|last| dist(*last, q) > 1e-6) {
+                points.push(q);
+            }
+        }
+        if points.len() < 3 {
+            return None;
+        }
+        let mut cumulative_m = Vec::with_capacity(points.len());
+        let mut segments: Vec<f64> = Vec::with_capacity(points.len() - 1);
+        cumulative_m.push(0.0);
+        for w in points.windows(2) {
+            let d = dist(w[0], w[1]);
+            segments.push(d);
+            cumulative_m.push(cumulative_m[cumulative_m.len() - 1] + d);
+        }
+        let length_m = *cumulative_m.last()?;
+        segments.sort_by(f64::total_cmp);
+        let median_segment_m = segments[segments.len() / 2];
+        let geodesic = polyline_length_m(shape_lonlat);
+        let geodesic_per_planar = if length_m > 0.0 {
+            geodesic / length_m
+        } else {
+            1.0
+        };
+        Some(Self {
+            points,
+            cumulative_m,
+            length_m,
+            median_segment_m,
+            geodesic_per_planar,
+        })
+    }
+
+    fn point_at(&self, s: f64) -> [f64; 2] {
+        let s = s.clamp(0.0, self.length_m);
+        let i = self
+            .cumulative_m
+            .partition_point(|&c| c <= s)
+            .clamp(1, self.points.len() - 1);
+        let (a, b) = (self.points[i - 1], self.points[i]);
+        let seg = self.cumulative_m[i] - self.cumulative_m[i - 1];
+        let t = if seg > 0.0 {
+            (s - self.cumulative_m[i - 1]) / seg
+        } else {
+            0.0
+        };
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+
+    /// Input vertices with distance along the line in `[from_m, to_m]`.
+    fn vertices_between(&self, from_m: f64, to_m: f64) -> &[[f64; 2]] {
+        let a = self.cumulative_m.partition_point(|&c| c < from_m);
+        let b = self.cumulative_m.partition_point(|&c| c <= to_m);
+        &self.points[a..b.max(a)]
+    }
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+fn unwrap_near(h: f64, reference: f64) -> f64 {
+    use std::f64::consts::TAU;
+    h + ((reference - h) / TAU).round() * TAU
+}
+
+/// Moving average over `width` samples (at least 1), truncated symmetrically at the ends so
+/// the average stays centred.
+fn moving_average(values: &[f64], width: f64) -> Vec<f64> {
+    let half = (width / 2.0).round() as usize;
+    let n = values.len();
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    for v in values {
+        prefix.push(prefix[prefix.len() - 1] + v);
+    }
+    (0..n)
+        .map(|i| {
+            let h = half.min(i).min(n - 1 - i);
+            (prefix[i + h + 1] - prefix[i - h]) / (2 * h + 1) as f64
+        })
+        .collect()
+}
+
+/// Triangular kernel `width` samples wide: two passes of a box half as wide. The ends are
+/// padded with the mean of their first half-window, i.e. the road is taken to carry on
+/// straight: an end vertex's jitter must not look like a bend.
+fn smooth_triangle(values: &[f64], width: f64) -> Vec<f64> {
+    let n = values.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let half_box = (width / 4.0).round().max(0.0) as usize;
+    let pad = 2 * half_box;
+    let take = pad.clamp(1, n);
+    let head = values[..take].iter().sum::<f64>() / take as f64;
+    let tail = values[n - take..].iter().sum::<f64>() / take as f64;
+    let mut padded = Vec::with_capacity(n + 2 * pad);
+    padded.extend(std::iter::repeat_n(head, pad));
+    padded.extend_from_slice(values);
+    padded.extend(std::iter::repeat_n(tail, pad));
+    let once = moving_average(&padded, width / 2.0);
+    let twice = moving_average(&once, width / 2.0);
+    twice[pad..pad + n].to_vec()
+}
+
+fn derivative(values: &[f64], ds: f64) -> Vec<f64> {
+    values.windows(2).map(|w| (w[1] - w[0]) / ds).collect()
+}
+
+/// Index ranges `(first, last)` (inclusive) of same-sign runs: seeded where |k| ≥ `k_on`,
+/// grown while the sign holds and |k| ≥ `k_off`, by at most `max_extend` samples past the
+/// seed (the kernel's reach; beyond that a same-sign tail is noise), merged when they touch.
+fn find_runs(curvature: &[f64], k_on: f64, k_off: f64, max_extend: usize) -> Vec<(usize, usize)> {
+    let n = curvature.len();
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut i = 0;
+    while i < n {
+        if curvature[i].abs() < k_on {
+            i += 1;
+            continue;
+        }
+        let sign = curvature[i].signum();
+        let same = |j: usize| curvature[j] * sign >= k_off;
+        let seen = |j: usize| curvature[j] * sign >= k_on;
+        let mut seed_last = i;
+        while seed_last + 1 < n && seen(seed_last + 1) {
+            seed_last += 1;
+        }
+        let mut first = i;
+        while first > 0 && same(first - 1) && i - (first - 1) <= max_extend {
+            first -= 1;
+        }
+        let mut last = seed_last;
+        while last + 1 < n && same(last + 1) && (last + 1) - seed_last <= max_extend {
+            last += 1;
+        }
+        match runs.last_mut() {
+            Some(prev) if first <= prev.1 + 1 && curvature[prev.0] * sign > 0.0 => {
+                prev.1 = prev.1.max(last)
+            }
+            _ => runs.push((first, last)),
+        }
+        i = last + 1;
+    }
+    runs
+}
+
+/// A straight stretch next to a curve: a point on it, its unit direction, its length.
+struct Tangent {
+    point: [f64; 2],
+    dir: [f64; 2],
+    length_m: f64,
+}
+
+/// The line through samples `from..=to` (their mean point and principal axis), or the smoothed heading at `to`/`from`
+/// when the stretch is too short to have a direction of its own.
+fn tangent(samples: &[[f64; 2]], from: usize, to: usize, fallback_heading: f64) -> Tangent {
+    let to = to.min(samples.len() - 1);
+    let from = from.min(to);
+    let (a, b) = (samples[from], samples[to]);
+    let length_m = dist(a, b);
+    if to - from >= 2 && length_m > 1e-6 {
+        // Total least squares: the principal axis of the samples, oriented like the chord.
+        let pts = &samples[from..=to];
+        let n = pts.len() as f64;
+        let mean = pts
+            .iter()
+            .fold([0.0, 0.0], |m, p| [m[0] + p[0] / n, m[1] + p[1] / n]);
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for p in pts {
+            let (u, v) = (p[0] - mean[0], p[1] - mean[1]);
+            sxx += u * u;
+            sxy += u * v;
+            syy += v * v;
+        }
+        let axis = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let mut dir = [axis.cos(), axis.sin()];
+        if dir[0] * (b[0] - a[0]) + dir[1] * (b[1] - a[1]) < 0.0 {
+            dir = [-dir[0], -dir[1]];
+        }
+        Tangent {
+            point: mean,
+            dir,
+            length_m,
+        }
+    } else {
+        Tangent {
+            point: a,
+            dir: [fallback_heading.cos(), fallback_heading.sin()],
+            length_m: 0.0,
+        }
+    }
+}
+
+/// Radius of the circle tangent to both straights that best fits `vertices` (least squares
+/// of the distance to straight-arc-straight), searched over log radius. `None` when the
+/// straights are (nearly) parallel, as in a hairpin, where that circle is ill-defined.
+fn fit_tangent_arc(
+    vertices: &[[f64; 2]],
+    before: &Tangent,
+    after: &Tangent,
+    params: &CurveParams,
+) -> Option<f64> {
+    let (u1, u2) = (before.dir, after.dir);
+    let cross = u1[0] * u2[1] - u1[1] * u2[0];
+    let theta = cross.atan2(u1[0] * u2[0] + u1[1] * u2[1]);
+    if theta.abs() < params.min_angle_deg.to_radians() / 2.0
+        || theta.abs() > 160f64.to_radians()
+        || vertices.len() < 3
+    {
+        return None;
+    }
+    let left = theta > 0.0;
+    // Normals towards the centre.
+    let normal = |u: [f64; 2]| if left { [-u[1], u[0]] } else { [u[1], -u[0]] };
+    let (n1, n2) = (normal(u1), normal(u2));
+    let cost = |radius_m: f64| -> Option<f64> {
+        // Centre: on both lines offset by the radius towards the inside.
+        let p1 = [
+            before.point[0] + radius_m * n1[0],
+            before.point[1] + radius_m * n1[1],
+        ];
+        let p2 = [
+            after.point[0] + radius_m * n2[0],
+            after.point[1] + radius_m * n2[1],
+        ];
+        // p1 + t u1 = p2 + s u2 → solve for t.
+        let d = [p2[0] - p1[0], p2[1] - p1[1]];
+        let t = (d[0] * u2[1] - d[1] * u2[0]) / cross;
+        let c = [p1[0] + t * u1[0], p1[1] + t * u1[1]];
+        let t1 = [c[0] - radius_m * n1[0], c[1] - radius_m * n1[1]];
+        let t2 = [c[0] - radius_m * n2[0], c[1] - radius_m * n2[1]];
+        let a1 = (t1[1] - c[1]).atan2(t1[0] - c[0]);
+        let mut sum = 0.0;
+        for &p in vertices {
+            let along1 = (p[0] - t1[0]) * u1[0] + (p[1] - t1[1]) * u1[1];
+            let along2 = (p[0] - t2[0]) * u2[0] + (p[1] - t2[1]) * u2[1];
+            let pa = (p[1] - c[1]).atan2(p[0] - c[0]);
+            let swept = if left { pa - a1 } else { a1 - pa }.rem_euclid(std::f64::consts::TAU);
+            let d_arc = if swept <= theta.abs() {
+                (dist(p, c) - radius_m).abs()
+            } else {
+                f64::INFINITY
+            };
+            let d_line1 = if along1 <= 0.0 {
+                ((p[0] - t1[0]) * n1[0] + (p[1] - t1[1]) * n1[1]).abs()
+            } else {
+                f64::INFINITY
+            };
+            let d_line2 = if along2 >= 0.0 {
+                ((p[0] - t2[0]) * n2[0] + (p[1] - t2[1]) * n2[1]).abs()
+            } else {
+                f64::INFINITY
+            };
+            let d = d_arc
+                .min(d_line1)
+                .min(d_line2)
+                .min(dist(p, t1))
+                .min(dist(p, t2));
+            sum += d * d;
+        }
+        sum.is_finite().then_some(sum)
+    };
+    // Coarse scan over log radius, then golden-section refinement around the best.
+    let (lo, hi) = (
+        (params.min_radius_m / 2.0).max(0.5).ln(),
+        (params.max_radius_m * 2.0).ln(),
+    );
+    let steps = 60;
+    let at = |i: usize| lo + (hi - lo) * i as f64 / steps as f64;
+    let mut best = (f64::INFINITY, 0usize);
+    for i in 0..=steps {
+        if let Some(c) = cost(at(i).exp())
+            && c < best.0
+        {
+            best = (c, i);
+        }
+    }
+    if !best.0.is_finite() {
+        return None;
+    }
+    let (mut a, mut b) = (at(best.1.saturating_sub(1)), at((best.1 + 1).min(steps)));
+    let golden = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..30 {
+        let x1 = b - golden * (b - a);
+        let x2 = a + golden * (b - a);
+        let c1 = cost(x1.exp()).unwrap_or(f64::INFINITY);
+        let c2 = cost(x2.exp()).unwrap_or(f64::INFINITY);
+        if c1 <= c2 {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    Some(((a + b) / 2.0).exp())
+}
+
+/// Distance along the line where the smoothed heading has made half of the run's turn:
+/// the curve's middle, robust to where exactly the run's ends fall.
+fn half_turn_position(smooth_h: &[f64], ds: f64, first: usize, last: usize) -> f64 {
+    let (h0, h1) = (smooth_h[first], smooth_h[last + 1]);
+    let target = (h0 + h1) / 2.0;
+    let sign = (h1 - h0).signum();
+    for i in first..=last {
+        let (a, b) = (
+            (smooth_h[i] - target) * sign,
+            (smooth_h[i + 1] - target) * sign,
+        );
+        if a <= 0.0 && b >= 0.0 {
+            let t = if b > a { -a / (b - a) } else { 0.5 };
+            // heading i sits at (i + 0.5) ds.
+            return (i as f64 + 0.5 + t) * ds;
+        }
+    }
+    (first + last + 2) as f64 * ds / 2.0
+}
+
+/// Radius of the arc inside run `(first, last)` of curvature indices, which turns
+/// `turned_rad` around `middle_m`.
+fn fit_radius(
+    line: &Polyline,
+    heading: &[f64],
+    ds: f64,
+    (first, last): (usize, usize),
+    turned_rad: f64,
+    middle_m: f64,
+    detect_window_m: f64,
+) -> Option<f64> {
+    // First guess: arc length over angle, the arc being where the curvature is above half
+    // its peak, re-smoothed with a window matched to the run so that a short tight corner
+    // still shows its plateau (the run spans the arc plus about one detection window).
+    let run_m = (last + 1 - first) as f64 * ds;
+    let rough_arc_m = (run_m - detect_window_m).max(run_m / 3.0);
+    let min_window_m = (3.0 * ds).max(1.5 * line.median_segment_m);
+    let window_m = (rough_arc_m / 1.5).clamp(min_window_m, detect_window_m);
+    let margin = (window_m / ds).ceil() as usize + 2;
+    let lo = first.saturating_sub(margin);
+    let hi = (last + 1 + margin).min(heading.len() - 1);
+    let local = smooth_triangle(&heading[lo..=hi], window_m / ds);
+    let k = derivative(&local, ds);
+    let (run_lo, run_hi) = (first - lo, (last - lo).min(k.len() - 1));
+    let sign = (local[(run_hi + 1).min(local.len() - 1)] - local[run_lo]).signum();
+    let peak = k[run_lo..=run_hi]
+        .iter()
+        .map(|v| v * sign)
+        .fold(f64::MIN, f64::max);
+    if peak.is_nan() || peak <= 0.0 {
+        return None;
+    }
+    let core_first = (run_lo..=run_hi).find(|&i| k[i] * sign >= peak / 2.0)?;
+    let core_last = (run_lo..=run_hi)
+        .rev()
+        .find(|&i| k[i] * sign >= peak / 2.0)?;
+    let core_m = ((core_last + 1 - core_first) as f64 * ds).max(ds);
+    let mut radius_m = core_m / turned_rad;
+    // Then a circle through the input vertices on the inner 80 % of the arc that radius
+    // implies, a few times over as the radius settles.
+    for _ in 0..3 {
+        let half_span_m = 0.4 * radius_m * turned_rad;
+        let vertices = line.vertices_between(middle_m - half_span_m, middle_m + half_span_m);
+        if vertices.len() < MIN_FIT_POINTS {
+            break;
+        }
+        match fit_circle(vertices) {
+            // A fit on a badly covered arc can run off to any radius: keep it only near
+            // the previous estimate.
+            Some(r) if r < 2.0 * radius_m && r > 0.5 * radius_m => radius_m = r,
+            _ => break,
+        }
+    }
+    (radius_m.is_finite() && radius_m > 0.0).then_some(radius_m)
+}
+
+/// Geometric least-squares circle through `points`: algebraic (Kåsa) start, then
+/// Gauss-Newton on the true distances. Returns the radius.
+fn fit_circle(points: &[[f64; 2]]) -> Option<f64> {
+    if points.len() < 3 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mx = points.iter().map(|p| p[0]).sum::<f64>() / n;
+    let my = points.iter().map(|p| p[1]).sum::<f64>() / n;
+    // Kåsa: minimise Σ (u² + v² + D u + E v + F)² over D, E, F (centred coordinates).
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for p in points {
+        let (u, v) = (p[0] - mx, p[1] - my);
+        let row = [u, v, 1.0];
+        let rhs = -(u * u + v * v);
+        for r in 0..3 {
+            for c in 0..3 {
+                a[r][c] += row[r] * row[c];
+            }
+            b[r] += row[r] * rhs;
+        }
+    }
+    let [d, e, f] = solve3(a, b)?;
+    let (mut cx, mut cy) = (-d / 2.0, -e / 2.0);
+    let mut r = (cx * cx + cy * cy - f).sqrt();
+    if !r.is_finite() {
+        return None;
+    }
+    for _ in 0..20 {
+        // Residual r_i = |p - c| - r; Jacobian rows [-(u-cx)/d, -(v-cy)/d, -1].
+        let mut jtj = [[0.0f64; 3]; 3];
+        let mut jtr = [0.0f64; 3];
+        for p in points {
+            let (u, v) = (p[0] - mx - cx, p[1] - my - cy);
+            let di = u.hypot(v);
+            if di < 1e-12 {
+                return None;
+            }
+            let row = [-u / di, -v / di, -1.0];
+            let res = di - r;
+            for i in 0..3 {
+                for j in 0..3 {
+                    jtj[i][j] += row[i] * row[j];
+                }
+                jtr[i] -= row[i] * res;
+            }
+        }
+        let Some([dx, dy, dr]) = solve3(jtj, jtr) else {
+            break;
+        };
+        cx += dx;
+        cy += dy;
+        r += dr;
+        if dx.abs() + dy.abs() + dr.abs() < 1e-9 * (1.0 + r.abs()) {
+            break;
+        }
+    }
+    (r.is_finite() && r > 0.0).then_some(r)
+}
+
+/// Solves the 3×3 system `a x = b` by Cramer's rule; `None` when (nearly) singular.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    let scale = a.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
+    if !d.is_finite() || d.abs() <= 1e-14 * scale.powi(3) {
+        return None;
+    }
+    let mut x = [0.0; 3];
+    for (col, xi) in x.iter_mut().enumerate() {
+        let mut m = a;
+        for row in 0..3 {
+            m[row][col] = b[row];
+        }
+        *xi = det(m) / d;
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// Tiny deterministic RNG (xorshift64*), so the sweeps are reproducible.
+    struct XorShift(u64);
+    impl XorShift {
+        fn next_f64(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        /// A displacement uniform in the disc of radius `a`.
+        fn jitter(&mut self, a: f64) -> [f64; 2] {
+            let r = a * self.next_f64().sqrt();
+            let t = std::f64::consts::TAU * self.next_f64();
+            [r * t.cos(), r * t.sin()]
+        }
+    }
+
+    const ORIGIN: [f64; 2] = [14.5, 35.9];
+
+    /// A road in local metres: straights and arcs, described as (length, curvature) pieces,
+    /// sampled every `spacing_m` along its length, each vertex moved by up to `noise_m`
+    /// in a uniformly random direction, returned as lon/lat. Starts heading east-north-east.
+    pub(crate) fn road(
+        pieces: &[(f64, f64)],
+        spacing_m: f64,
+        noise_m: f64,
+        seed: u64,
+    ) -> Vec<[f64; 2]> {
+        let proj = LocalProjection::new(ORIGIN);
+        let total: f64 = pieces.iter().map(|p| p.0).sum();
+        let mut rng = XorShift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+        let n = (total / spacing_m).round() as usize;
+        // Integrate the pieces finely, pick points at the sample distances.
+        let (mut x, mut y, mut h) = (0.0f64, 0.0f64, 0.3f64);
+        let mut s = 0.0;
+        let step: f64 = 0.01;
+        let mut out = Vec::new();
+        let mut next = 0usize;
+        for &(len, k) in pieces {
+            let mut done = 0.0;
+            while done < len {
+                let d = step.min(len - done);
+                while next <= n && (next as f64) * total / n as f64 <= s + 1e-9 {
+                    let j = rng.jitter(noise_m);
+                    out.push(proj.to_lonlat([x + j[0], y + j[1]]));
+                    next += 1;
+                }
+                // Exact arc step.
+                let h2 = h + k * d;
+                if k.abs() > 1e-12 {
+                    x += (h2.sin() - h.sin()) / k;
+                    y -= (h2.cos() - h.cos()) / k;
+                } else {
+                    x += d * h.cos();
+                    y += d * h.sin();
+                }
+                h = h2;
+                s += d;
+                done += d;
+            }
+        }
+        while next <= n {
+            let j = rng.jitter(noise_m);
+            out.push(proj.to_lonlat([x + j[0], y + j[1]]));
+            next += 1;
+        }
+        out
+    }
+
+    #[test]
+    fn arcs_across_radii_spacings_and_seeds_give_radius_and_angle() {
+        let params = CurveParams::default();
+        let mut failures = Vec::new();
+        let mut cases = 0;
+        let (mut worst_radius, mut worst_angle, mut sum_radius) = (0.0f64, 0.0f64, 0.0f64);
+        for &radius in &[10.0, 15.0, 25.0, 50.0, 100.0, 200.0, 350.0, 500.0] {
+            for &angle_deg in &[30.0f64, 60.0, 90.0, 150.0] {
+                for &spacing in &[2.0, 5.0, 10.0, 20.0] {
+                    let arc_m = radius * angle_deg.to_radians();
+                    // A polyline cannot describe an arc it samples fewer than 4 times.
+                    if arc_m < 4.0 * spacing {
+                        continue;
+                    }
+                    for seed in 0..5u64 {
+                        cases += 1;
+                        let k = 1.0 / radius;
+                        let side_k = if seed % 2 == 0 { k } else { -k };
+                        let lead = 60.0 + 3.0 * spacing;
+                        let shape = road(
+                            &[(lead, 0.0), (arc_m, side_k), (lead, 0.0)],
+                            spacing,
+                            0.5,
+                            seed,
+                        );
+                        let curves = detect_curves(&shape, &params);
+                        let ok = curves.len() == 1 && {
+                            let c = curves[0];
+                            let r_err = (f64::from(c.radius_m) - radius).abs() / radius;
+                            let a_err = (f64::from(c.angle_deg) - angle_deg).abs();
+                            worst_radius = worst_radius.max(r_err);
+                            worst_angle = worst_angle.max(a_err);
+                            sum_radius += r_err;
+                            let side = if side_k > 0.0 {
+                                Side::Left
+                            } else {
+                                Side::Right
+                            };
+                            let mid = lead + arc_m / 2.0;
+                            r_err <= 0.10
+                                && a_err <= 5.0
+                                && c.side == side
+                                && (f64::from(c.offset_m) - mid).abs() < 0.2 * arc_m + spacing
+                        };
+                        if !ok {
+                            failures.push(format!(
+                                "R={radius} angle={angle_deg} spacing={spacing} seed={seed}: {curves:?}"
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        // The figures the README quotes: run with `-- --nocapture` to see them.
+        eprintln!(
+            "arc sweep: {cases} cases, worst radius error {:.1} %, mean {:.2} %, worst angle error {worst_angle:.2}°",
+            100.0 * worst_radius,
+            100.0 * sum_radius / cases as f64
+        );
+        assert!(cases > 300, "sweep too small: {cases}");
+        assert!(
+            failures.is_empty(),
+            "{} of {cases} failed:\n{}",
+            failures.len(),
+            failures.join("\n")
+        );
+    }
+
+    #[test]
+    fn jittery_straight_roads_have_no_curves() {
+        let params = CurveParams::default();
+        for &spacing in &[2.0, 5.0, 10.0, 20.0] {
+            for seed in 0..20u64 {
+                let shape = road(&[(800.0, 0.0)], spacing, 0.5, seed);
+                let curves = detect_curves(&shape, &params);
+                assert!(
+                    curves.is_empty(),
+                    "spacing {spacing} seed {seed}: {curves:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn s_bends_give_two_curves_of_opposite_sides() {
+        let params = CurveParams::default();
+        let mut failures = Vec::new();
+        let mut cases = 0;
+        for &(radius, angle_deg, gap) in &[
+            (30.0f64, 60.0f64, 0.0),
+            (30.0, 90.0, 20.0),
+            (80.0, 45.0, 0.0),
+            (150.0, 40.0, 50.0),
+        ] {
+            for &spacing in &[2.0, 5.0] {
+                for seed in 0..5u64 {
+                    let arc = radius * angle_deg.to_radians();
+                    let shape = road(
+                        &[
+                            (60.0, 0.0),
+                            (arc, 1.0 / radius),
+                            (gap, 0.0),
+                            (arc, -1.0 / radius),
+                            (60.0, 0.0),
+                        ],
+                        spacing,
+                        0.5,
+                        seed,
+                    );
+                    let curves = detect_curves(&shape, &params);
+                    let ok = curves.len() == 2
+                        && curves[0].side == Side::Left
+                        && curves[1].side == Side::Right
+                        && curves[0].offset_m < curves[1].offset_m
+                        && curves.iter().all(|c| {
+                            (f64::from(c.angle_deg) - angle_deg).abs() <= 5.0
+                                && (f64::from(c.radius_m) - radius).abs() <= 0.1 * radius
+                        });
+                    cases += 1;
+                    if !ok {
+                        failures.push(format!(
+                            "R={radius} angle={angle_deg} gap={gap} spacing={spacing} seed={seed}: {curves:?}"
+                        ));
+                    }
+                }
+            }
+        }
+        assert!(
+            failures.is_empty(),
+            "{} of {cases} failed:\n{}",
+            failures.len(),
+            failures.join("\n")
+        );
+    }
+
+    #[test]
+    fn reversed_shape_gives_the_reversed_curves() {
+        let params = CurveParams::default();
+        for seed in 0..5u64 {
+            let shape = road(
+                &[
+                    (50.0, 0.0),
+                    (60.0, 1.0 / 40.0),
+                    (30.0, 0.0),
+                    (90.0, -1.0 / 120.0),
+                    (40.0, 0.0),
+                ],
+                4.0,
+                0.3,
+                seed,
+            );
+            let length_m = polyline_length_m(&shape) as f32;
+            let forward = detect_curves(&shape, &params);
+            let mut reversed_shape = shape.clone();
+            reversed_shape.reverse();
+            let backward = detect_curves(&reversed_shape, &params);
+            let mirrored = reverse_curves(&forward, length_m);
+            assert_eq!(forward.len(), 2);
+            assert_eq!(backward.len(), mirrored.len());
+            for (b, m) in backward.iter().zip(&mirrored) {
+                assert_eq!(b.side, m.side);
+                assert!((b.offset_m - m.offset_m).abs() < 1.0, "{b:?} {m:?}");
+                assert!(
+                    (b.radius_m - m.radius_m).abs() < 0.02 * m.radius_m,
+                    "{b:?} {m:?}"
+                );
+                assert!((b.angle_deg - m.angle_deg).abs() < 0.5, "{b:?} {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn degenerate_shapes_give_no_curves() {
+        let params = CurveParams::default();
+        assert!(detect_curves(&[], &params).is_empty());
+        assert!(detect_curves(&[ORIGIN], &params).is_empty());
+        assert!(detect_curves(&[ORIGIN, ORIGIN, ORIGIN], &params).is_empty());
+        assert!(detect_curves(&[ORIGIN, [f64::NAN, 35.9], [14.6, 35.9]], &params).is_empty());
+    }
+
+    #[test]
+    fn circle_fit_recovers_an_exact_circle() {
+        let pts: Vec<[f64; 2]> = (0..10)
+            .map(|i| {
+                let a = 0.1 * f64::from(i);
+                [100.0 + 37.0 * a.cos(), -50.0 + 37.0 * a.sin()]
+            })
+            .collect();
+        let r = fit_circle(&pts).unwrap_or(0.0);
+        assert!((r - 37.0).abs() < 1e-6, "{r}");
+    }
+}
