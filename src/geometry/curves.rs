@@ -115,15 +115,28 @@ pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<Edg
         let half = f64::from(c.arc_length_m) / 2.0;
         (f64::from(c.offset_m) - half, f64::from(c.offset_m) + half)
     };
+    let overlaps = |a: &EdgeCurve, b: &EdgeCurve| {
+        let ((a0, a1), (b0, b1)) = (span(a), span(b));
+        a1 >= b0 && b1 >= a0
+    };
+    // Where both passes saw the same single curve (one fine curve of the same side turning
+    // at least 85 % as much), the fine one is kept: its kernel is less disturbed by the
+    // neighbouring curves. Where the fine pass saw only a piece of the curve, several
+    // pieces or nothing, the coarse one replaces them.
+    let coarse: Vec<EdgeCurve> = coarse
+        .into_iter()
+        .filter(|c| {
+            let mut seen = fine.iter().filter(|f| overlaps(f, c));
+            let one_to_one = match (seen.next(), seen.next()) {
+                (Some(f), None) => f.side == c.side && f.angle_deg >= 0.85 * c.angle_deg,
+                _ => false,
+            };
+            !one_to_one
+        })
+        .collect();
     let mut curves: Vec<EdgeCurve> = fine
         .into_iter()
-        .filter(|f| {
-            let (a0, a1) = span(f);
-            coarse.iter().all(|c| {
-                let (b0, b1) = span(c);
-                a1 < b0 || b1 < a0
-            })
-        })
+        .filter(|f| coarse.iter().all(|c| !overlaps(f, c)))
         .chain(coarse.iter().copied())
         .collect();
     curves.sort_by(|a, b| a.offset_m.total_cmp(&b.offset_m));
@@ -194,79 +207,50 @@ fn detect_at(
     // What turns too little is no curve, and must not cut short its neighbours' straights.
     runs.retain(|r| turned(r.0, r.1).abs() >= min_angle_rad);
     // Headings at the runs' ends. Where two runs of opposite sign meet (an S-bend's
-    // inflection) the smoothed heading is a rounded peak: the triangular kernel (mean
-    // |offset| W/6) pulls it back by the mean curvature either side times W/6. Undo that.
-    let mut h_start: Vec<f64> = runs.iter().map(|r| smooth_h[r.0]).collect();
-    let mut h_end: Vec<f64> = runs.iter().map(|r| smooth_h[r.1 + 1]).collect();
-    for i in 1..runs.len() {
-        let (a, b) = (runs[i - 1], runs[i]);
-        let sign = turned(a.0, a.1).signum();
-        if b.0 <= a.1 + 2 && turned(b.0, b.1).signum() == -sign {
-            let bias = (rate(a.0, a.1) + rate(b.0, b.1)) / 2.0 * detect_window_m / 6.0;
-            h_end[i - 1] += sign * bias;
-            h_start[i] += sign * bias;
-        }
-    }
-    let mut curves = Vec::new();
-    let tangent_samples = (2.0 * detect_window_m / ds).ceil() as usize;
-    for (r, &(first, last)) in runs.iter().enumerate() {
-        // The straights either side: from the previous run's end (or the shape's start) to
-        // this run's start, at most two windows long; likewise after.
-        let before_from = r.checked_sub(1).map_or(0, |p| runs[p].1 + 2);
-        let before = tangent(
-            samples,
-            first.saturating_sub(tangent_samples).max(before_from),
-            first,
-            h_start[r],
-        );
-        let after_to = runs.get(r + 1).map_or(steps, |n| n.0);
-        let after = tangent(
-            samples,
-            last + 2,
-            (last + 2 + tangent_samples).min(after_to).max(last + 2),
-            h_end[r],
-        );
-        // Angle: the run's smoothed turn, refined by the straights' directions when both
-        // are well measured (the turn may exceed 180°, so unwrap near the run's value).
-        let mut turned_rad = h_end[r] - h_start[r];
-        let min_straight_m = detect_window_m / 2.0;
-        if before.length_m >= min_straight_m && after.length_m >= min_straight_m {
-            let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
-                .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
-            let refined = unwrap_near(between, turned_rad);
-            if (refined - turned_rad).abs() < 0.5 {
-                turned_rad = refined;
+    // inflection) the smoothed heading is a rounded peak: the triangular kernel (support
+    // ±L, L = W/2) pulls it back from the true peak heading. With curvatures k1, k2 either
+    // side and a straight gap g between the arcs, the pull is (k1 + k2) m³ / (6 L²) with
+    // m = max(0, L - g/2) (k W / 6 for two arcs that touch, nothing once g ≥ W).
+    let h_start0: Vec<f64> = runs.iter().map(|r| smooth_h[r.0]).collect();
+    let h_end0: Vec<f64> = runs.iter().map(|r| smooth_h[r.1 + 1]).collect();
+    let inflection: Vec<bool> = (0..runs.len())
+        .map(|i| {
+            i > 0 && {
+                let (a, b) = (runs[i - 1], runs[i]);
+                // Noise may open a few samples between the runs at the zero crossing.
+                let run_gap_m = b.0.saturating_sub(a.1 + 1) as f64 * ds;
+                run_gap_m <= detect_window_m / 4.0
+                    && turned(b.0, b.1).signum() == -turned(a.0, a.1).signum()
             }
-        }
-        let angle_deg = turned_rad.abs().to_degrees();
-        if angle_deg < params.min_angle_deg {
-            continue;
-        }
-        let middle_m = half_turn_position(&smooth_h, ds, first, last);
-        let from_m = first as f64 * ds;
-        let to_m = ((last + 2) as f64 * ds).min(line.length_m);
-        let vertices = line.vertices_between(from_m, to_m);
-        let mut fitted = fit_tangent_arc(vertices, &before, &after, params);
-        // The run reaches half a window past the arc on either side, so the first straights
-        // stop short of it. Refit them from the tangent points the fit implies, right up to
-        // the arc (still within the neighbouring runs), and fit again.
-        for _ in 0..2 {
-            let Some(radius_m) = fitted else { break };
-            let half_arc_m = radius_m * turned_rad.abs() / 2.0;
-            let arc_first = (((middle_m - half_arc_m) / ds).floor().max(0.0) as usize).max(first);
-            let arc_last = (((middle_m + half_arc_m) / ds).ceil() as usize).min(last + 2);
+        })
+        .collect();
+    let half_kernel_m = detect_window_m / 2.0;
+    let peak_pull = |k1: f64, k2: f64, gap_m: f64| {
+        let m = (half_kernel_m - gap_m.max(0.0) / 2.0).max(0.0);
+        (k1 + k2) * m.powi(3) / (6.0 * half_kernel_m * half_kernel_m)
+    };
+    let tangent_samples = (2.0 * detect_window_m / ds).ceil() as usize;
+    // One curve from run `r` with end headings `hs`, `he`; the straights either side are
+    // sought within `before_from..` and `..after_to` (sample indices).
+    let measure =
+        |r: usize, hs: f64, he: f64, before_from: usize, after_to: usize| -> Option<Measured> {
+            let (first, last) = runs[r];
             let before = tangent(
                 samples,
-                arc_first.saturating_sub(tangent_samples).max(before_from),
-                arc_first,
-                h_start[r],
+                first.saturating_sub(tangent_samples).max(before_from),
+                first,
+                hs,
             );
             let after = tangent(
                 samples,
-                arc_last,
-                (arc_last + tangent_samples).min(after_to).max(arc_last),
-                h_end[r],
+                last + 2,
+                (last + 2 + tangent_samples).min(after_to).max(last + 2),
+                he,
             );
+            // Angle: the run's smoothed turn, refined by the straights' directions when both
+            // are well measured (the turn may exceed 180°, so unwrap near the run's value).
+            let mut turned_rad = he - hs;
+            let min_straight_m = detect_window_m / 2.0;
             if before.length_m >= min_straight_m && after.length_m >= min_straight_m {
                 let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
                     .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
@@ -275,48 +259,174 @@ fn detect_at(
                     turned_rad = refined;
                 }
             }
-            match fit_tangent_arc(vertices, &before, &after, params) {
-                Some(r) => fitted = Some(r),
-                None => break,
+            let angle_deg = turned_rad.abs().to_degrees();
+            if angle_deg < params.min_angle_deg {
+                return None;
             }
-        }
-        let angle_deg = turned_rad.abs().to_degrees();
-        if angle_deg < params.min_angle_deg {
-            continue;
-        }
-        let Some(radius_m) = fitted.or_else(|| {
-            fit_radius(
-                line,
-                heading,
-                ds,
-                (first, last),
-                turned_rad.abs(),
-                middle_m,
-                detect_window_m,
-            )
-        }) else {
-            continue;
+            let middle_m = half_turn_position(&smooth_h, ds, first, last, (hs, he));
+            let from_m = first as f64 * ds;
+            let to_m = ((last + 2) as f64 * ds).min(line.length_m);
+            let vertices = line.vertices_between(from_m, to_m);
+            let mut fitted = fit_tangent_arc(vertices, &before, &after, params);
+            // The run reaches half a window past the arc on either side, so the first straights
+            // stop short of it. Refit them from the tangent points the fit implies, right up to
+            // the arc (still within the neighbouring runs), and fit again.
+            for _ in 0..2 {
+                let Some(radius_m) = fitted else { break };
+                let half_arc_m = radius_m * turned_rad.abs() / 2.0;
+                let arc_first =
+                    (((middle_m - half_arc_m) / ds).floor().max(0.0) as usize).max(first);
+                let arc_last = (((middle_m + half_arc_m) / ds).ceil() as usize).min(last + 2);
+                let before = tangent(
+                    samples,
+                    arc_first.saturating_sub(tangent_samples).max(before_from),
+                    arc_first,
+                    hs,
+                );
+                let after = tangent(
+                    samples,
+                    arc_last,
+                    (arc_last + tangent_samples).min(after_to).max(arc_last),
+                    he,
+                );
+                if before.length_m >= min_straight_m && after.length_m >= min_straight_m {
+                    let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
+                        .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
+                    let refined = unwrap_near(between, turned_rad);
+                    if (refined - turned_rad).abs() < 0.5 {
+                        turned_rad = refined;
+                    }
+                }
+                match fit_tangent_arc(vertices, &before, &after, params) {
+                    Some(radius) => fitted = Some(radius),
+                    None => break,
+                }
+            }
+            let angle_deg = turned_rad.abs().to_degrees();
+            if angle_deg < params.min_angle_deg {
+                return None;
+            }
+            let Some(radius_m) = fitted.or_else(|| {
+                fit_radius(
+                    line,
+                    heading,
+                    ds,
+                    (first, last),
+                    turned_rad.abs(),
+                    middle_m,
+                    detect_window_m,
+                )
+            }) else {
+                return None;
+            };
+            if radius_m > params.max_radius_m {
+                return None;
+            }
+            let radius_m = radius_m.max(params.min_radius_m);
+            let to_geodesic = line.geodesic_per_planar;
+            let half_arc_m = radius_m * turned_rad.abs() / 2.0;
+            let curve = EdgeCurve {
+                offset_m: (middle_m * to_geodesic) as f32,
+                arc_length_m: (radius_m * turned_rad.abs() * to_geodesic) as f32,
+                radius_m: (radius_m * to_geodesic) as f32,
+                angle_deg: angle_deg as f32,
+                // Local frame is east/north: a positive heading change is counter-clockwise,
+                // i.e. a left-hand bend.
+                side: if turned_rad > 0.0 {
+                    Side::Left
+                } else {
+                    Side::Right
+                },
+            };
+            Some(Measured {
+                curve,
+                radius_m,
+                arc_first: ((middle_m - half_arc_m) / ds).floor().max(0.0) as usize,
+                arc_last: ((middle_m + half_arc_m) / ds).ceil().max(0.0) as usize,
+            })
         };
-        if radius_m > params.max_radius_m {
+    // First pass: touching arcs assumed to meet without a gap; the straights either side
+    // end at the neighbouring runs.
+    let mut h_start = h_start0.clone();
+    let mut h_end = h_end0.clone();
+    for i in 1..runs.len() {
+        if inflection[i] {
+            let sign = turned(runs[i - 1].0, runs[i - 1].1).signum();
+            let pull = peak_pull(
+                rate(runs[i - 1].0, runs[i - 1].1),
+                rate(runs[i].0, runs[i].1),
+                0.0,
+            );
+            h_end[i - 1] += sign * pull;
+            h_start[i] += sign * pull;
+        }
+    }
+    let first_pass: Vec<Option<Measured>> = (0..runs.len())
+        .map(|r| {
+            let before_from = r.checked_sub(1).map_or(0, |p| runs[p].1 + 2);
+            let after_to = runs.get(r + 1).map_or(steps, |n| n.0);
+            measure(r, h_start[r], h_end[r], before_from, after_to)
+        })
+        .collect();
+    if !inflection.iter().any(|&i| i) {
+        return first_pass.into_iter().flatten().map(|m| m.curve).collect();
+    }
+    // Second pass where arcs touch: the first pass located each arc, so the gap between
+    // neighbours is known, and the straights either side may reach right up to the
+    // neighbouring arcs rather than stopping at their (kernel-widened) runs.
+    let mut h_start = h_start0;
+    let mut h_end = h_end0;
+    for i in 1..runs.len() {
+        if !inflection[i] {
             continue;
         }
-        let radius_m = radius_m.max(params.min_radius_m);
-        let to_geodesic = line.geodesic_per_planar;
-        curves.push(EdgeCurve {
-            offset_m: (middle_m * to_geodesic) as f32,
-            arc_length_m: (radius_m * turned_rad.abs() * to_geodesic) as f32,
-            radius_m: (radius_m * to_geodesic) as f32,
-            angle_deg: angle_deg as f32,
-            // Local frame is east/north: a positive heading change is counter-clockwise,
-            // i.e. a left-hand bend.
-            side: if turned_rad > 0.0 {
-                Side::Left
-            } else {
-                Side::Right
-            },
-        });
+        let sign = turned(runs[i - 1].0, runs[i - 1].1).signum();
+        let pull = match (&first_pass[i - 1], &first_pass[i]) {
+            (Some(a), Some(b)) => peak_pull(
+                1.0 / a.radius_m,
+                1.0 / b.radius_m,
+                (b.arc_first as f64 - a.arc_last as f64) * ds,
+            ),
+            _ => peak_pull(
+                rate(runs[i - 1].0, runs[i - 1].1),
+                rate(runs[i].0, runs[i].1),
+                0.0,
+            ),
+        };
+        h_end[i - 1] += sign * pull;
+        h_start[i] += sign * pull;
     }
-    curves
+    (0..runs.len())
+        .filter_map(|r| {
+            let before_from = match r.checked_sub(1) {
+                None => 0,
+                Some(p) => match &first_pass[p] {
+                    Some(m) if inflection[r] => m.arc_last,
+                    _ => runs[p].1 + 2,
+                },
+            };
+            let after_to = match runs.get(r + 1) {
+                None => steps,
+                Some(n) => match &first_pass[r + 1] {
+                    Some(m) if inflection[r + 1] => m.arc_first,
+                    _ => n.0,
+                },
+            };
+            measure(r, h_start[r], h_end[r], before_from, after_to)
+                .or_else(|| first_pass[r].clone())
+                .map(|m| m.curve)
+        })
+        .collect()
+}
+
+/// A curve as measured, with where its arc lies (sample indices) for its neighbours.
+#[derive(Debug, Clone)]
+struct Measured {
+    curve: EdgeCurve,
+    /// Planar radius.
+    radius_m: f64,
+    arc_first: usize,
+    arc_last: usize,
 }
 
 /// The curves of the opposite direction of travel on an edge of `edge_length_m`: same
@@ -660,10 +770,16 @@ fn fit_tangent_arc(
     Some(((a + b) / 2.0).exp())
 }
 
-/// Distance along the line where the smoothed heading has made half of the run's turn:
-/// the curve's middle, robust to where exactly the run's ends fall.
-fn half_turn_position(smooth_h: &[f64], ds: f64, first: usize, last: usize) -> f64 {
-    let (h0, h1) = (smooth_h[first], smooth_h[last + 1]);
+/// Distance along the line where the smoothed heading has made half of the run's turn
+/// from `h0` to `h1` (the run's end headings, corrected at an inflection): the curve's
+/// middle, robust to where exactly the run's ends fall.
+fn half_turn_position(
+    smooth_h: &[f64],
+    ds: f64,
+    first: usize,
+    last: usize,
+    (h0, h1): (f64, f64),
+) -> f64 {
     let target = (h0 + h1) / 2.0;
     let sign = (h1 - h0).signum();
     for i in first..=last {
