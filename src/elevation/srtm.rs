@@ -24,8 +24,10 @@ pub struct SrtmTile {
     pub west_lon: i32,
     /// Samples per row and per column (1201 or 3601).
     size: usize,
-    /// Row-major from the north-west corner; `None` only when the whole tile is void.
-    heights_m: Option<Vec<f32>>,
+    /// Row-major from the north-west corner, whole metres as in the file (half the
+    /// memory of floats: a 1 arc-second tile is 26 MB); `None` only when the whole tile
+    /// is void.
+    heights_m: Option<Vec<i16>>,
 }
 
 impl SrtmTile {
@@ -88,9 +90,10 @@ pub fn samples_per_side(bytes: u64) -> Option<usize> {
         .find(|&n| (n * n * 2) as u64 == bytes)
 }
 
-/// Fills voids ring by ring from known neighbours. `None` when every sample is void.
-fn fill_voids(size: usize, samples: &[i16]) -> Option<Vec<f32>> {
-    let mut heights: Vec<f32> = samples.iter().map(|&v| f32::from(v)).collect();
+/// Fills voids ring by ring from known neighbours (their mean, rounded to the metre).
+/// `None` when every sample is void.
+fn fill_voids(size: usize, samples: &[i16]) -> Option<Vec<i16>> {
+    let mut heights: Vec<i16> = samples.to_vec();
     let mut known: Vec<bool> = samples.iter().map(|&v| v != VOID).collect();
     if !known.iter().any(|&k| k) {
         return None;
@@ -114,13 +117,14 @@ fn fill_voids(size: usize, samples: &[i16]) -> Option<Vec<f32>> {
         queued[i] = true;
     }
     while !ring.is_empty() {
-        let values: Vec<f32> = ring
+        let values: Vec<i16> = ring
             .iter()
             .map(|&i| {
                 let (sum, n) = neighbours(i)
                     .filter(|&j| known[j])
-                    .fold((0.0f32, 0u32), |(s, n), j| (s + heights[j], n + 1));
-                sum / n.max(1) as f32
+                    .fold((0i32, 0i32), |(s, n), j| (s + i32::from(heights[j]), n + 1));
+                // The mean of i16 values is an i16.
+                (f64::from(sum) / f64::from(n.max(1))).round() as i16
             })
             .collect();
         for (&i, v) in ring.iter().zip(values) {

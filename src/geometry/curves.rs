@@ -534,7 +534,7 @@ impl Polyline {
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 fn unwrap_near(h: f64, reference: f64) -> f64 {
@@ -709,43 +709,42 @@ fn fit_tangent_arc(
         let c = [p1[0] + t * u1[0], p1[1] + t * u1[1]];
         let t1 = [c[0] - radius_m * n1[0], c[1] - radius_m * n1[1]];
         let t2 = [c[0] - radius_m * n2[0], c[1] - radius_m * n2[1]];
-        let a1 = (t1[1] - c[1]).atan2(t1[0] - c[0]);
+        let (r1, r2) = ([t1[0] - c[0], t1[1] - c[1]], [t2[0] - c[0], t2[1] - c[1]]);
+        let turn = if left { 1.0 } else { -1.0 };
         let mut sum = 0.0;
         for &p in vertices {
             let along1 = (p[0] - t1[0]) * u1[0] + (p[1] - t1[1]) * u1[1];
             let along2 = (p[0] - t2[0]) * u2[0] + (p[1] - t2[1]) * u2[1];
-            let pa = (p[1] - c[1]).atan2(p[0] - c[0]);
-            let swept = if left { pa - a1 } else { a1 - pa }.rem_euclid(std::f64::consts::TAU);
-            let d_arc = if swept <= theta.abs() {
-                (dist(p, c) - radius_m).abs()
-            } else {
-                f64::INFINITY
-            };
-            let d_line1 = if along1 <= 0.0 {
-                ((p[0] - t1[0]) * n1[0] + (p[1] - t1[1]) * n1[1]).abs()
-            } else {
-                f64::INFINITY
-            };
-            let d_line2 = if along2 >= 0.0 {
-                ((p[0] - t2[0]) * n2[0] + (p[1] - t2[1]) * n2[1]).abs()
-            } else {
-                f64::INFINITY
-            };
-            let d = d_arc
-                .min(d_line1)
-                .min(d_line2)
-                .min(dist(p, t1))
-                .min(dist(p, t2));
-            sum += d * d;
+            // Inside the arc's sector (it turns less than 180°): between the radii to the
+            // tangent points, in the direction of the turn.
+            let rp = [p[0] - c[0], p[1] - c[1]];
+            let in_sector = turn * (r1[0] * rp[1] - r1[1] * rp[0]) >= 0.0
+                && turn * (rp[0] * r2[1] - rp[1] * r2[0]) >= 0.0;
+            // Squared distance to the nearest of arc, either straight and the tangent
+            // points (hypot is slow and its care for overflow needless at these scales).
+            let sq = |v: f64| v * v;
+            let mut d2 = sq(p[0] - t1[0]) + sq(p[1] - t1[1]);
+            d2 = d2.min(sq(p[0] - t2[0]) + sq(p[1] - t2[1]));
+            if in_sector {
+                d2 = d2.min(sq((rp[0] * rp[0] + rp[1] * rp[1]).sqrt() - radius_m));
+            }
+            if along1 <= 0.0 {
+                d2 = d2.min(sq((p[0] - t1[0]) * n1[0] + (p[1] - t1[1]) * n1[1]));
+            }
+            if along2 >= 0.0 {
+                d2 = d2.min(sq((p[0] - t2[0]) * n2[0] + (p[1] - t2[1]) * n2[1]));
+            }
+            sum += d2;
         }
         sum.is_finite().then_some(sum)
     };
-    // Coarse scan over log radius, then golden-section refinement around the best.
+    // Coarse scan over log radius (steps of about 27 %), then golden-section refinement
+    // of the bracket around the best to 0.1 %.
     let (lo, hi) = (
         (params.min_radius_m / 2.0).max(0.5).ln(),
         (params.max_radius_m * 2.0).ln(),
     );
-    let steps = 60;
+    let steps = 32;
     let at = |i: usize| lo + (hi - lo) * i as f64 / steps as f64;
     let mut best = (f64::INFINITY, 0usize);
     for i in 0..=steps {
@@ -760,15 +759,20 @@ fn fit_tangent_arc(
     }
     let (mut a, mut b) = (at(best.1.saturating_sub(1)), at((best.1 + 1).min(steps)));
     let golden = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..30 {
-        let x1 = b - golden * (b - a);
-        let x2 = a + golden * (b - a);
-        let c1 = cost(x1.exp()).unwrap_or(f64::INFINITY);
-        let c2 = cost(x2.exp()).unwrap_or(f64::INFINITY);
+    let eval = |x: f64| cost(x.exp()).unwrap_or(f64::INFINITY);
+    let (mut x1, mut x2) = (b - golden * (b - a), a + golden * (b - a));
+    let (mut c1, mut c2) = (eval(x1), eval(x2));
+    while b - a > 1e-3 {
         if c1 <= c2 {
             b = x2;
+            (x2, c2) = (x1, c1);
+            x1 = b - golden * (b - a);
+            c1 = eval(x1);
         } else {
             a = x1;
+            (x1, c1) = (x2, c2);
+            x2 = a + golden * (b - a);
+            c2 = eval(x2);
         }
     }
     Some(((a + b) / 2.0).exp())
