@@ -271,7 +271,7 @@ fn detect_at(
             // The run reaches half a window past the arc on either side, so the first straights
             // stop short of it. Refit them from the tangent points the fit implies, right up to
             // the arc (still within the neighbouring runs), and fit again.
-            for _ in 0..2 {
+            for _ in 0..TANGENT_REFITS {
                 let Some(radius_m) = fitted else { break };
                 let half_arc_m = radius_m * turned_rad.abs() / 2.0;
                 let arc_first =
@@ -419,6 +419,10 @@ fn detect_at(
     }
     measured.into_iter().flatten().map(|m| m.curve).collect()
 }
+
+/// Times the straights are re-measured from the arc's fitted tangent points and the arc
+/// refitted (a second refit changed no result of the test sweep and costs a third more).
+const TANGENT_REFITS: usize = 1;
 
 /// Passes that re-measure touching curves from their neighbours' last positions.
 const REFINE_PASSES: usize = 2;
