@@ -2,7 +2,8 @@
 //! of the same segments, and curve detection on winding roads against a plain length
 //! pass over the same shapes (the floor any per-vertex work pays).
 //!
-//! `cargo bench --bench geometry`. The graph is synthetic (a 150 × 150 grid of ~100 m
+//! `cargo bench --bench geometry`. The last group runs curve detection over every car way
+//! of `../shared/osm/malta.osm.pbf` (skipped when the extract is absent). The graph is synthetic (a 150 × 150 grid of ~100 m
 //! blocks near Valletta, each block edge drawn with 4 vertices: 45 000 two-way roads,
 //! 180 000 indexed segments, about the size of Malta's road graph).
 
@@ -237,5 +238,87 @@ fn curves(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, snapping, curves);
+/// The car roads of the Malta extract (one shape per OSM way, in drawing order), when
+/// the shared extracts are there.
+fn malta_ways() -> Option<Vec<Vec<[f64; 2]>>> {
+    use osmpbf::{Element, ElementReader};
+    use std::collections::HashMap;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/osm/malta.osm.pbf");
+    let reader = ElementReader::from_path(path).ok()?;
+    let car = [
+        "motorway",
+        "motorway_link",
+        "trunk",
+        "trunk_link",
+        "primary",
+        "primary_link",
+        "secondary",
+        "secondary_link",
+        "tertiary",
+        "tertiary_link",
+        "unclassified",
+        "residential",
+        "living_street",
+        "service",
+    ];
+    let mut nodes: HashMap<i64, [f64; 2]> = HashMap::new();
+    let mut ways: Vec<Vec<i64>> = Vec::new();
+    reader
+        .for_each(|element| match element {
+            Element::DenseNode(n) => {
+                nodes.insert(n.id(), [n.lon(), n.lat()]);
+            }
+            Element::Node(n) => {
+                nodes.insert(n.id(), [n.lon(), n.lat()]);
+            }
+            Element::Way(w) => {
+                if w.tags().any(|(k, v)| k == "highway" && car.contains(&v)) {
+                    ways.push(w.refs().collect());
+                }
+            }
+            Element::Relation(_) => {}
+        })
+        .ok()?;
+    Some(
+        ways.iter()
+            .map(|refs| refs.iter().filter_map(|r| nodes.get(r).copied()).collect())
+            .collect(),
+    )
+}
+
+fn malta_curves(c: &mut Criterion) {
+    let Some(ways) = malta_ways() else {
+        eprintln!("malta.osm.pbf not found: skipping the real-road curve benchmark");
+        return;
+    };
+    let params = CurveParams::default();
+    let km: f64 = ways.iter().map(|w| polyline_length_m(w)).sum::<f64>() / 1000.0;
+    let found: usize = ways.iter().map(|w| detect_curves(w, &params).len()).sum();
+    eprintln!(
+        "malta: {} car ways, {km:.0} km, {found} curves in one direction",
+        ways.len()
+    );
+    let mut group = c.benchmark_group("curves_malta");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(
+        ways.iter().map(Vec::len).sum::<usize>() as u64,
+    ));
+    group.bench_function("detect_curves_all_car_ways", |b| {
+        b.iter(|| {
+            for w in &ways {
+                black_box(detect_curves(black_box(w), &params));
+            }
+        })
+    });
+    group.bench_function("length_pass_baseline", |b| {
+        b.iter(|| {
+            for w in &ways {
+                black_box(polyline_length_m(black_box(w)));
+            }
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, snapping, curves, malta_curves);
 criterion_main!(benches);

@@ -825,7 +825,8 @@ fn fit_radius(
     let run_m = (last + 1 - first) as f64 * ds;
     let rough_arc_m = (run_m - detect_window_m).max(run_m / 3.0);
     let min_window_m = (3.0 * ds).max(1.5 * line.median_segment_m);
-    let window_m = (rough_arc_m / 1.5).clamp(min_window_m, detect_window_m);
+    // (Not `clamp`: on a coarsely drawn short shape the lower bound can pass the upper.)
+    let window_m = (rough_arc_m / 1.5).min(detect_window_m).max(min_window_m);
     let margin = (window_m / ds).ceil() as usize + 2;
     let lo = first.saturating_sub(margin);
     let hi = (last + 1 + margin).min(heading.len() - 1);
@@ -1215,6 +1216,43 @@ pub(crate) mod tests {
                     "{b:?} {m:?}"
                 );
                 assert!((b.angle_deg - m.angle_deg).abs() < 0.5, "{b:?} {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn coarsely_drawn_short_shapes_do_not_break_the_detector() {
+        // Few vertices far apart on a short shape: every window bound collides. Found on
+        // the Malta extract. Whatever is reported must be sane.
+        let proj = LocalProjection::new(ORIGIN);
+        let params = CurveParams::default();
+        for (shape, expect_side) in [
+            (
+                vec![[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]],
+                Some(Side::Left),
+            ),
+            (
+                vec![[0.0, 0.0], [60.0, 0.0], [120.0, -60.0], [120.0, -120.0]],
+                Some(Side::Right),
+            ),
+            (vec![[0.0, 0.0], [300.0, 0.0], [300.0, 3.0]], None),
+            (
+                vec![[0.0, 0.0], [5.0, 0.0], [5.0, 400.0], [0.0, 400.0]],
+                None,
+            ),
+        ] {
+            let lonlat: Vec<[f64; 2]> = shape.iter().map(|&p| proj.to_lonlat(p)).collect();
+            let curves = detect_curves(&lonlat, &params);
+            for c in &curves {
+                assert!(c.radius_m.is_finite() && c.radius_m >= params.min_radius_m as f32);
+                assert!(c.angle_deg > 0.0 && c.angle_deg <= 360.0, "{c:?}");
+                assert!(c.offset_m >= 0.0 && c.arc_length_m > 0.0, "{c:?}");
+            }
+            if let Some(side) = expect_side {
+                assert!(
+                    curves.iter().any(|c| c.side == side),
+                    "{shape:?}: {curves:?}"
+                );
             }
         }
     }

@@ -158,7 +158,7 @@ impl SnapIndex {
                 let length_m = f64::from(graph.edge_length_m[twin as usize]);
                 out.push(Snap {
                     edge: twin,
-                    offset_m: (length_m - snap.offset_m).clamp(0.0, length_m),
+                    offset_m: (length_m - snap.offset_m).min(length_m).max(0.0),
                     ..snap
                 });
             }
@@ -250,7 +250,9 @@ impl SnapIndex {
                 .map(|w| haversine_m(w[0], w[1]))
                 .sum();
             let length_m = f64::from(graph.edge_length_m[edge as usize]);
-            let offset_m = (before_m + haversine_m(a, point_lonlat)).clamp(0.0, length_m);
+            let offset_m = (before_m + haversine_m(a, point_lonlat))
+                .min(length_m)
+                .max(0.0);
             let snap = Snap {
                 edge,
                 offset_m,
