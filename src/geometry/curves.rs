@@ -317,6 +317,17 @@ fn detect_at(
                     detect_window_m,
                 )
             })?;
+            // The arc lies about within the run (a flat one may outrun it a little, the run
+            // being where the noisy curvature clears the threshold): a fit implying an arc
+            // twice as long went astray (seen on a multi-turn spiral ramp), and the run's
+            // length over the angle is the better estimate.
+            let run_len_m = to_m - from_m;
+            let radius_m = if radius_m * turned_rad.abs() > 2.0 * run_len_m {
+                run_len_m / turned_rad.abs()
+            } else {
+                // And never longer than the whole shape.
+                radius_m.min(line.length_m / turned_rad.abs())
+            };
             if radius_m > params.max_radius_m {
                 return None;
             }
