@@ -267,7 +267,7 @@ fn detect_at(
             let from_m = first as f64 * ds;
             let to_m = ((last + 2) as f64 * ds).min(line.length_m);
             let vertices = line.vertices_between(from_m, to_m);
-            let mut fitted = fit_tangent_arc(vertices, &before, &after, params);
+            let mut fitted = fit_tangent_arc(vertices, &before, &after, turned_rad, params);
             // The run reaches half a window past the arc on either side, so the first straights
             // stop short of it. Refit them from the tangent points the fit implies, right up to
             // the arc (still within the neighbouring runs), and fit again.
@@ -297,7 +297,7 @@ fn detect_at(
                         turned_rad = refined;
                     }
                 }
-                match fit_tangent_arc(vertices, &before, &after, params) {
+                match fit_tangent_arc(vertices, &before, &after, turned_rad, params) {
                     Some(radius) => fitted = Some(radius),
                     None => break,
                 }
@@ -688,18 +688,25 @@ fn tangent(samples: &[[f64; 2]], from: usize, to: usize, fallback_heading: f64) 
 
 /// Radius of the circle tangent to both straights that best fits `vertices` (least squares
 /// of the distance to straight-arc-straight), searched over log radius. `None` when the
-/// straights are (nearly) parallel, as in a hairpin, where that circle is ill-defined.
+/// straights are (nearly) parallel, as in a hairpin, where that circle is ill-defined, or
+/// disagree with the run's turn `turned_rad`.
 fn fit_tangent_arc(
     vertices: &[[f64; 2]],
     before: &Tangent,
     after: &Tangent,
+    turned_rad: f64,
     params: &CurveParams,
 ) -> Option<f64> {
     let (u1, u2) = (before.dir, after.dir);
     let cross = u1[0] * u2[1] - u1[1] * u2[0];
     let theta = cross.atan2(u1[0] * u2[0] + u1[1] * u2[1]);
+    // The straights' angle only says the turn modulo 360°: past 160° either way (a
+    // hairpin, or a loop whose straights cross), or on the other side from the run's own
+    // turn, it describes another curve.
     if theta.abs() < params.min_angle_deg.to_radians() / 2.0
         || theta.abs() > 160f64.to_radians()
+        || turned_rad.abs() > 160f64.to_radians()
+        || theta.signum() != turned_rad.signum()
         || vertices.len() < 3
     {
         return None;
@@ -1116,6 +1123,51 @@ pub(crate) mod tests {
             failures.len(),
             failures.join("\n")
         );
+    }
+
+    #[test]
+    fn hairpins_give_their_radius_and_angle() {
+        // Mountain hairpins turn 180° and more, where the straights either side are
+        // parallel and the tangent-arc fit is ill-posed: the fallback must hold.
+        let params = CurveParams::default();
+        let mut failures = Vec::new();
+        let mut worst: f64 = 0.0;
+        for &radius in &[12.0f64, 20.0, 35.0, 60.0] {
+            for &angle_deg in &[170.0f64, 180.0, 200.0] {
+                for &spacing in &[2.0, 5.0] {
+                    let arc_m = radius * angle_deg.to_radians();
+                    for seed in 0..5u64 {
+                        let shape = road(
+                            &[(80.0, 0.0), (arc_m, 1.0 / radius), (80.0, 0.0)],
+                            spacing,
+                            0.5,
+                            seed,
+                        );
+                        let curves = detect_curves(&shape, &params);
+                        let tol = if arc_m >= WELL_SAMPLED_VERTICES * spacing {
+                            0.10
+                        } else {
+                            0.25
+                        };
+                        let ok = curves.len() == 1 && {
+                            let c = curves[0];
+                            let r_err = (f64::from(c.radius_m) - radius).abs() / radius;
+                            worst = worst.max(r_err);
+                            c.side == Side::Left
+                                && (f64::from(c.angle_deg) - angle_deg).abs() <= 5.0
+                                && r_err <= tol
+                        };
+                        if !ok {
+                            failures.push(format!(
+                                "R={radius} angle={angle_deg} spacing={spacing} seed={seed}: {curves:?}"
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("hairpins: worst radius error {:.1} %", 100.0 * worst);
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
     }
 
     #[test]
