@@ -843,7 +843,8 @@ fn fit_radius(
     let run_m = (last + 1 - first) as f64 * ds;
     let rough_arc_m = (run_m - detect_window_m).max(run_m / 3.0);
     let min_window_m = (3.0 * ds).max(1.5 * line.median_segment_m);
-    // (Not `clamp`: on a coarsely drawn short shape the lower bound can pass the upper.)
+    // The floor wins where vertices are sparser than the detection window (`clamp`
+    // would panic there: a long edge drawn with few vertices).
     let window_m = (rough_arc_m / 1.5).min(detect_window_m).max(min_window_m);
     let margin = (window_m / ds).ceil() as usize + 2;
     let lo = first.saturating_sub(margin);
