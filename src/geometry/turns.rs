@@ -216,4 +216,43 @@ mod tests {
             assert_eq!(t.radius_m, STRAIGHT_RADIUS_M);
         }
     }
+
+    proptest::proptest! {
+        /// Any approach and exit: mirroring the junction negates the angle and keeps the
+        /// radius; rotating it changes nothing; the radius stays in its documented range
+        /// and follows R = T / tan(|θ| / 2) from the tangent cap.
+        #[test]
+        fn turns_are_mirror_and_rotation_invariant(
+            approach_deg in 0.0f64..360.0,
+            turn_deg in -179.0f64..179.0,
+            rotate_deg in 0.0f64..360.0,
+            in_len in 20.0f64..300.0,
+            out_len in 20.0f64..300.0,
+        ) {
+            let dir = |deg: f64| [deg.to_radians().cos(), deg.to_radians().sin()];
+            let junction = |a: f64, t: f64, mirror: bool| {
+                let m = if mirror { -1.0 } else { 1.0 };
+                let (d_in, d_out) = (dir(m * a), dir(m * (a + t)));
+                (
+                    shape(&[[-in_len * d_in[0], -in_len * d_in[1]], [0.0, 0.0]]),
+                    shape(&[[0.0, 0.0], [out_len * d_out[0], out_len * d_out[1]]]),
+                )
+            };
+            let (i, o) = junction(approach_deg, turn_deg, false);
+            let base = turn_between(&i, &o);
+            proptest::prop_assert!((base.angle_deg - turn_deg).abs() < 0.05, "{base:?}");
+            let (mi, mo) = junction(approach_deg, turn_deg, true);
+            let mirrored = turn_between(&mi, &mo);
+            proptest::prop_assert!((mirrored.angle_deg + base.angle_deg).abs() < 0.05);
+            proptest::prop_assert!((mirrored.radius_m - base.radius_m).abs() <= 1e-3 * base.radius_m);
+            let (ri, ro) = junction(approach_deg + rotate_deg, turn_deg, false);
+            let rotated = turn_between(&ri, &ro);
+            proptest::prop_assert!((rotated.angle_deg - base.angle_deg).abs() < 0.05);
+            proptest::prop_assert!((rotated.radius_m - base.radius_m).abs() <= 1e-2 * base.radius_m + 1e-3);
+            proptest::prop_assert!((MIN_TURN_RADIUS_M..=STRAIGHT_RADIUS_M).contains(&base.radius_m));
+            let half = turn_deg.abs().to_radians() / 2.0;
+            let expected = (CORNER_TANGENT_MAX_M / half.tan()).clamp(MIN_TURN_RADIUS_M, STRAIGHT_RADIUS_M);
+            proptest::prop_assert!((base.radius_m - expected).abs() <= 0.01 * expected + 0.05, "{base:?} vs {expected}");
+        }
+    }
 }
