@@ -366,6 +366,25 @@ mod tests {
     }
 
     #[test]
+    fn one_arc_second_tiles_are_told_apart_by_size() {
+        let n = 3601usize;
+        let mut bytes = Vec::with_capacity(n * n * 2);
+        for r in 0..n {
+            for c in 0..n {
+                // 1 m per 10 columns eastward, 1 m per 10 rows southward.
+                bytes.extend_from_slice(&(((c + r) / 10) as i16).to_be_bytes());
+            }
+        }
+        let tile = SrtmTile::from_bytes(35, 14, &bytes).unwrap_or_else(|| panic!("size"));
+        assert_eq!(tile.samples_per_side(), 3601);
+        let step = 1.0 / 3600.0;
+        let h = tile
+            .height_m(36.0 - 1000.0 * step, 14.0 + 2000.0 * step)
+            .unwrap_or(f64::NAN);
+        assert!((h - 300.0).abs() < 1e-6, "{h}");
+    }
+
+    #[test]
     fn wrong_sizes_are_rejected() {
         assert!(SrtmTile::from_bytes(35, 14, &[0u8; 1000]).is_none());
         assert_eq!(samples_per_side(3601 * 3601 * 2), Some(3601));
@@ -389,6 +408,11 @@ mod tests {
         let h = tiles.height_m(35.5, 14.5).unwrap_or(f64::NAN);
         assert!((h - 600.0).abs() < 1e-6, "{h}");
         assert_eq!(tiles.height_m(36.5, 14.5), None);
+        // On the shared edges the tile that is present answers (N36E014 and N35E015 are
+        // absent).
+        assert_eq!(tiles.height_m(36.0, 14.5), Some(600.0));
+        assert_eq!(tiles.height_m(35.5, 15.0), Some(1200.0));
+        assert_eq!(tiles.height_m(f64::NAN, 14.5), None);
         // Outside the bbox: not loaded.
         let none = SrtmTiles::open_dir_within(dir.path(), [20.0, 40.0, 21.0, 41.0])
             .unwrap_or_else(|e| panic!("{e}"));
