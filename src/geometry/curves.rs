@@ -120,19 +120,38 @@ pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<Edg
         a1 >= b0 && b1 >= a0
     };
     // Where both passes saw the same single curve (one fine curve of the same side turning
-    // at least 85 % as much), the fine one is kept: its kernel is less disturbed by the
-    // neighbouring curves. Where the fine pass saw only a piece of the curve, several
-    // pieces or nothing, the coarse one replaces them.
-    let coarse: Vec<EdgeCurve> = coarse
-        .into_iter()
-        .filter(|c| {
+    // at least 97 % as much, or 85 % when the coarse curve has a neighbour within its
+    // window), the fine one is kept: its kernel is less disturbed by neighbouring curves.
+    // Where the fine pass saw only a piece of the curve, several pieces or nothing, the
+    // coarse one replaces them.
+    // A coarse curve with another within a coarse window of it shares its kernel with
+    // that neighbour, which skews its angle; the fine pass does not suffer from that.
+    let crowded = |c: &EdgeCurve| {
+        coarse.iter().any(|o| {
+            !std::ptr::eq(o, c) && {
+                let ((a0, a1), (b0, b1)) = (span(c), span(o));
+                a1 + coarse_window_m >= b0 && b1 + coarse_window_m >= a0
+            }
+        })
+    };
+    let keep_coarse: Vec<bool> = coarse
+        .iter()
+        .map(|c| {
             let mut seen = fine.iter().filter(|f| overlaps(f, c));
-            let one_to_one = match (seen.next(), seen.next()) {
-                (Some(f), None) => f.side == c.side && f.angle_deg >= 0.85 * c.angle_deg,
+            let fine_agrees = match (seen.next(), seen.next()) {
+                (Some(f), None) => {
+                    let share = f.angle_deg / c.angle_deg;
+                    f.side == c.side && (share >= 0.97 || (share >= 0.85 && crowded(c)))
+                }
                 _ => false,
             };
-            !one_to_one
+            !fine_agrees
         })
+        .collect();
+    let coarse: Vec<EdgeCurve> = coarse
+        .iter()
+        .zip(&keep_coarse)
+        .filter_map(|(c, &keep)| keep.then_some(*c))
         .collect();
     let mut curves: Vec<EdgeCurve> = fine
         .into_iter()
@@ -1169,6 +1188,38 @@ pub(crate) mod tests {
         }
         eprintln!("hairpins: worst radius error {:.1} %", 100.0 * worst);
         assert!(failures.is_empty(), "{}", failures.join("\n"));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(256))]
+        /// Off the sweep's grid: any radius (10–500 m), angle (30–160°), spacing (2–20 m)
+        /// and noise seed.
+        #[test]
+        fn random_arcs_give_radius_and_angle(
+            log_radius in 10f64.ln()..500f64.ln(),
+            angle_deg in 30.0f64..160.0,
+            spacing in 2.0f64..20.0,
+            left in proptest::bool::ANY,
+            seed in 0u64..1_000_000,
+        ) {
+            let radius = log_radius.exp();
+            let arc_m = radius * angle_deg.to_radians();
+            proptest::prop_assume!(arc_m >= 4.0 * spacing);
+            let k = if left { 1.0 / radius } else { -1.0 / radius };
+            let lead = 60.0 + 3.0 * spacing;
+            let shape = road(&[(lead, 0.0), (arc_m, k), (lead, 0.0)], spacing, 0.5, seed);
+            let curves = detect_curves(&shape, &CurveParams::default());
+            proptest::prop_assert_eq!(curves.len(), 1, "{:?}", curves);
+            let c = curves[0];
+            // Short arcs (4 to 8 vertices) drawn at random spacings fare worse than on the
+            // sweep's grid: a 50° arc of 12 m radius at 2.3 m spacing came out at 8.2 m.
+            // They are held to 40 % here; well-sampled ones to the sweep's 10 %.
+            let tol = if arc_m >= WELL_SAMPLED_VERTICES * spacing { 0.10 } else { 0.40 };
+            let r_err = (f64::from(c.radius_m) - radius).abs() / radius;
+            proptest::prop_assert!(r_err <= tol, "radius {} vs {radius}: {c:?}", c.radius_m);
+            proptest::prop_assert!((f64::from(c.angle_deg) - angle_deg).abs() <= 5.0, "{c:?}");
+            proptest::prop_assert_eq!(c.side, if left { Side::Left } else { Side::Right });
+        }
     }
 
     #[test]
