@@ -320,5 +320,40 @@ fn malta_curves(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, snapping, curves, malta_curves);
+/// Heights and grades for every shape point of the grid graph from a synthetic 3
+/// arc-second tile (rolling hills), against a bare bilinear lookup of the same points.
+fn elevation(c: &mut Criterion) {
+    use ecoroute::elevation::{ElevationParams, SrtmTile, SrtmTiles, graph_shape_elevation};
+    let graph = grid_graph();
+    let n = 1201usize;
+    let samples: Vec<i16> = (0..n * n)
+        .map(|i| {
+            let (r, c) = ((i / n) as f64, (i % n) as f64);
+            (100.0 + 40.0 * (r / 37.0).sin() * (c / 53.0).cos()) as i16
+        })
+        .collect();
+    let tiles = SrtmTiles::from_tiles([SrtmTile::from_samples(35, 14, n, &samples)]);
+    let mut group = c.benchmark_group("elevation");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(graph.shape_lonlat.len() as u64));
+    group.bench_function("graph_shape_elevation_grid", |b| {
+        b.iter(|| {
+            black_box(graph_shape_elevation(
+                black_box(&graph),
+                &tiles,
+                &ElevationParams::default(),
+            ))
+        })
+    });
+    group.bench_function("bilinear_lookup_baseline", |b| {
+        b.iter(|| {
+            for p in &graph.shape_lonlat {
+                black_box(tiles.height_m(p[1], p[0]));
+            }
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, snapping, curves, malta_curves, elevation);
 criterion_main!(benches);
