@@ -16,14 +16,22 @@
 //!    threshold. Runs of one sign that touch are merged; a sign change always splits.
 //! 4. Angle: the smoothed heading after the run minus the one before. Smoothing conserves
 //!    the total heading change, so this is exact once the run spans the kernel's spread, and
-//!    robust to vertex noise (it averages the heading of the straights either side).
-//!    Runs under `min_angle_deg` are dropped: that is the noise filter, since vertex jitter
-//!    of a few decimetres cannot turn a road by 10° (that needs metres of lateral drift).
-//! 5. Arc: the core of the run, where |curvature| ≥ half its peak, recomputed with a window
-//!    matched to the run (a tight corner is shorter than the detection window). Radius: a
-//!    geometric least-squares circle fit to the input vertices in the core when there are at
-//!    least [`MIN_FIT_POINTS`] of them and the fit is consistent, else arc length / angle.
-//!    Curves whose radius exceeds `max_radius_m` are dropped.
+//!    robust to vertex noise (it averages the heading of the straights either side); where
+//!    both straights are long enough, their directions refine it. At an S-bend's inflection
+//!    the smoothed heading is a rounded peak: the kernel's pull, which depends on the gap
+//!    between the arcs, is added back, and touching curves are measured again from their
+//!    neighbours' positions. Runs under `min_angle_deg` are dropped: that is the noise
+//!    filter, since vertex jitter of a few decimetres cannot turn a road by 10°.
+//! 5. Radius: a least-squares fit of straight–arc–straight, the arc tangent to both
+//!    straights, to the input vertices (searched over log radius), the straights then
+//!    re-measured up to the fitted tangent points and the arc fitted again. Past 160° (a
+//!    hairpin or loop, where the straights are near parallel) or when that fit fails: a
+//!    circle fit to the vertices of the curvature plateau when it has at least
+//!    [`MIN_FIT_POINTS`] of them and agrees, else plateau length over angle. An arc never
+//!    outruns the shape. Curves whose radius exceeds `max_radius_m` are dropped.
+//! 6. Scales: the steps run with the smoothing window and again with four times it, for
+//!    flat curves that vertex noise fragments at the fine scale; see [`detect_curves`] for
+//!    which pass's curve is kept where both found one.
 
 use crate::geometry::geodesy::{LocalProjection, polyline_length_m};
 use crate::graph::{EdgeCurve, Side};
@@ -70,7 +78,11 @@ impl Default for CurveParams {
     }
 }
 
-/// Curves along `shape_lonlat` (travel order), sorted by offset.
+/// Curves along `shape_lonlat` (travel order), sorted by offset. Degenerate shapes
+/// (fewer than three distinct points, non-finite coordinates) have none. A curve of the
+/// coarse pass with radius at least its window replaces the fine curves it overlaps,
+/// unless exactly one fine curve of its side overlaps it and turns at least 97 % as much
+/// (85 % when another coarse curve lies within a coarse window: their kernels overlap).
 pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<EdgeCurve> {
     let Some(line) = Polyline::new(shape_lonlat) else {
         return Vec::new();
