@@ -3,20 +3,35 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
+pub mod build;
+pub mod inspect;
+
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(name = "ecoroute", version, about = "Eco-routing: which way costs the least energy")]
+#[command(
+    name = "ecoroute",
+    version,
+    about = "Eco-routing: which way costs the least energy"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Build a road graph file from an OSM extract
+    Build(build::Args),
+    /// Export curves or stops of a graph file as GeoJSON
+    Inspect(inspect::Args),
+}
 
 /// Parses the process arguments and runs the chosen subcommand.
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Build(args) => build::run(args),
+        Command::Inspect(args) => inspect::run(args),
+    }
 }

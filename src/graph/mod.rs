@@ -7,6 +7,9 @@
 //! stop control always sits at an edge's end (`edge_end_control`). A two-way road gives two
 //! directed edges, each with its own shape in travel order and its own curves.
 
+pub mod build;
+pub mod io;
+
 use std::ops::Range;
 
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,154 @@
+//! `ecoroute build EXTRACT.osm.pbf -o FILE.graph [--srtm DIR] [--json]`
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args as ClapArgs;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::graph::build::{
+    BuildOptions, BuildSummary, Phase, Progress, build_from_file, peak_memory_kib,
+};
+use crate::graph::io::{GraphMeta, file_sha256};
+
+#[derive(Debug, ClapArgs)]
+pub struct Args {
+    /// OSM extract: `.osm.pbf`, or OSM XML (`.osm`)
+    pub extract: PathBuf,
+    /// Graph file to write
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+    /// Folder of SRTM `.hgt` tiles (1 or 3 arc-second) for heights and grades
+    #[arg(long)]
+    pub srtm: Option<PathBuf>,
+    /// Print the summary as JSON on stdout
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Progress bars on stderr, one per phase.
+struct Bars {
+    bar: Option<ProgressBar>,
+}
+
+impl Progress for Bars {
+    fn start(&mut self, phase: Phase, total: u64) {
+        let bar = ProgressBar::new(total);
+        let style = ProgressStyle::with_template("{prefix:>22} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
+        bar.set_style(style);
+        bar.set_prefix(phase.name());
+        self.bar = Some(bar);
+    }
+    fn advance(&mut self, n: u64) {
+        if let Some(b) = &self.bar {
+            b.inc(n);
+        }
+    }
+    fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish();
+        }
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let options = BuildOptions {
+        srtm_dir: args.srtm.clone(),
+    };
+    let (graph, summary) = if std::io::stderr().is_terminal() {
+        build_from_file(&args.extract, &options, &mut Bars { bar: None })
+    } else {
+        build_from_file(
+            &args.extract,
+            &options,
+            &mut crate::graph::build::NoProgress,
+        )
+    }
+    .with_context(|| format!("building a graph from {}", args.extract.display()))?;
+    let meta = GraphMeta {
+        source_sha256: file_sha256(&args.extract)
+            .with_context(|| format!("checksumming {}", args.extract.display()))?,
+        options,
+    };
+    graph.write_to(&args.output, &meta)?;
+    let seconds = started.elapsed().as_secs_f64();
+    let peak_kib = peak_memory_kib();
+    if args.json {
+        let mut value = serde_json::to_value(&summary)?;
+        if let Some(obj) = value.as_object_mut() {
+            // The build's own time is `seconds`; this adds checksumming and writing the file.
+            obj.insert("total_seconds".into(), serde_json::json!(seconds));
+            obj.insert("peak_memory_kib".into(), serde_json::json!(peak_kib));
+            obj.insert(
+                "output".into(),
+                serde_json::json!(args.output.display().to_string()),
+            );
+        }
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    } else {
+        print_summary(&summary, seconds, peak_kib, &args.output);
+    }
+    Ok(())
+}
+
+fn print_summary(s: &BuildSummary, seconds: f64, peak_kib: Option<u64>, output: &std::path::Path) {
+    println!("wrote {}", output.display());
+    println!(
+        "nodes {}  edges {}  road {:.1} km  ferry {:.1} km ({} edges)",
+        s.nodes, s.edges, s.road_km, s.ferry_km, s.ferry_edges
+    );
+    let c = &s.curves;
+    println!(
+        "curves {}: <50 m {}, 50-100 m {}, 100-200 m {}, 200-500 m {}, >=500 m {}",
+        c.total,
+        c.under_50_m,
+        c.from_50_to_100_m,
+        c.from_100_to_200_m,
+        c.from_200_to_500_m,
+        c.from_500_m
+    );
+    let t = &s.stops;
+    println!(
+        "stops {}: stop {}, give_way {}, traffic_signals {}, signalled_crossing {}, level_crossing {}, mini_roundabout {} ({} controlled edges; {} off the network, {} in dropped parts)",
+        t.total(),
+        t.stop,
+        t.give_way,
+        t.traffic_signals,
+        t.signalled_crossing,
+        t.level_crossing,
+        t.mini_roundabout,
+        s.controlled_edges,
+        s.stops_off_network,
+        s.stops_in_dropped_components
+    );
+    println!(
+        "turn restrictions {} (via-way skipped {}, unmatched {}, other skipped {})",
+        s.restrictions,
+        s.read.restrictions_via_way_skipped,
+        s.restrictions_unmatched,
+        s.read.restrictions_other_skipped
+    );
+    let d = &s.dropped;
+    println!(
+        "dropped outside the largest strongly connected component: {} components, {} nodes, {} edges, {:.2} km",
+        d.components, d.nodes, d.edges, d.road_km
+    );
+    let phases: Vec<String> = s
+        .phase_seconds
+        .iter()
+        .map(|(n, t)| format!("{n} {t:.3}s"))
+        .collect();
+    println!("phases: {}", phases.join(", "));
+    match peak_kib {
+        Some(k) => println!(
+            "time {seconds:.2} s, peak memory {:.1} MiB",
+            k as f64 / 1024.0
+        ),
+        None => println!("time {seconds:.2} s"),
+    }
+}
