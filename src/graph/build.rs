@@ -27,6 +27,11 @@ use crate::graph::{
 use crate::osm::profile::{ControlDirection, NodeControl, StopScope};
 use crate::osm::{OsmData, OsmError, ReadStats, Via};
 
+/// Floor of an edge's length. Two OSM nodes can share coordinates (mapping errors, or a
+/// way joined at a duplicate node); the edge between them is kept for connectivity but
+/// given this length, so every edge has a positive length and travel time.
+pub const MIN_EDGE_LENGTH_M: f64 = 0.1;
+
 #[derive(Debug, thiserror::Error)]
 pub enum BuildError {
     #[error(transparent)]
@@ -596,7 +601,7 @@ fn build_inner(
             g.shape_lonlat[start..].reverse();
         }
         g.edge_shape_start.push(g.shape_lonlat.len() as u32);
-        let length_m = seg_length_m[d.seg as usize];
+        let length_m = seg_length_m[d.seg as usize].max(MIN_EDGE_LENGTH_M);
         let mut speed_kmh = if d.reversed {
             p.speed_backward_kmh
         } else {
