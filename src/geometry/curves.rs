@@ -306,7 +306,7 @@ fn detect_at(
             if angle_deg < params.min_angle_deg {
                 return None;
             }
-            let Some(radius_m) = fitted.or_else(|| {
+            let radius_m = fitted.or_else(|| {
                 fit_radius(
                     line,
                     heading,
@@ -316,9 +316,7 @@ fn detect_at(
                     middle_m,
                     detect_window_m,
                 )
-            }) else {
-                return None;
-            };
+            })?;
             if radius_m > params.max_radius_m {
                 return None;
             }
@@ -813,7 +811,9 @@ fn fit_radius(
     let run_m = (last + 1 - first) as f64 * ds;
     let rough_arc_m = (run_m - detect_window_m).max(run_m / 3.0);
     let min_window_m = (3.0 * ds).max(1.5 * line.median_segment_m);
-    let window_m = (rough_arc_m / 1.5).clamp(min_window_m, detect_window_m);
+    // The floor wins where vertices are sparser than the detection window (`clamp`
+    // would panic there: a long edge drawn with few vertices).
+    let window_m = (rough_arc_m / 1.5).min(detect_window_m).max(min_window_m);
     let margin = (window_m / ds).ceil() as usize + 2;
     let lo = first.saturating_sub(margin);
     let hi = (last + 1 + margin).min(heading.len() - 1);
