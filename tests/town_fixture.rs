@@ -246,7 +246,6 @@ fn excluded_and_disconnected_parts_are_dropped() {
 }
 
 #[test]
-#[ignore = "curve detection comes with the geometry branch (geometry::curves)"]
 fn curves_are_found_where_they_were_drawn() {
     let (g, s) = build();
     assert!(s.curves.total > 0);
@@ -294,4 +293,76 @@ fn same_input_gives_the_same_file() {
     a.write_to(&path, &meta).unwrap();
     let back = RoadGraph::load(&path).unwrap();
     assert_eq!(back, a);
+}
+
+/// Writes a 3 arc-second SRTM tile whose ground rises `grade` eastwards from `h0_m` at
+/// the fixture origin's meridian.
+fn write_slope_tile(dir: &Path, south_lat: i32, west_lon: i32, h0_m: f64, grade: f64) {
+    let size = 1201usize;
+    let m_per_deg_lon = 6_371_008.8_f64.to_radians() * LAT0.to_radians().cos();
+    let mut bytes = Vec::with_capacity(size * size * 2);
+    for _row in 0..size {
+        for col in 0..size {
+            let lon = f64::from(west_lon) + col as f64 / (size - 1) as f64;
+            let h = h0_m + grade * (lon - LON0) * m_per_deg_lon;
+            bytes.extend_from_slice(&(h.round() as i16).to_be_bytes());
+        }
+    }
+    let name = format!("N{south_lat:02}E{west_lon:03}.hgt");
+    std::fs::write(dir.join(name), bytes).unwrap();
+}
+
+#[test]
+fn synthetic_srtm_tiles_give_the_expected_grades() {
+    let dir = tempfile::tempdir().unwrap();
+    // The town straddles 50° N: two tiles, the same slope of 4 % up to the east.
+    write_slope_tile(dir.path(), 49, 10, 200.0, 0.04);
+    write_slope_tile(dir.path(), 50, 10, 200.0, 0.04);
+    let options = BuildOptions {
+        srtm_dir: Some(dir.path().to_path_buf()),
+    };
+    let (g, s) = build_from_xml(Path::new(TOWN), &options).unwrap();
+    assert!(s.has_elevation);
+    assert_eq!(g.shape_elevation_m.len(), g.shape_lonlat.len());
+    let (n1, m) = (node_at(&g, 0.0, 300.0), node_at(&g, 1000.0, 300.0));
+    let east = g
+        .out_edges(n1)
+        .find(|&e| g.edge_head[e as usize] == m)
+        .unwrap();
+    let h = g.edge_elevation_m(east).unwrap();
+    assert!((h[0] - 200.0).abs() < 1.0, "{h:?}");
+    assert!((h[h.len() - 1] - 240.0).abs() < 1.0, "{h:?}");
+    for step in ecoroute::elevation::edge_grade_profile(&g, east) {
+        assert!((step.grade - 0.04).abs() < 0.002, "{step:?}");
+    }
+    // The way back runs downhill; a north-south street is flat.
+    let west = g.edge_reverse[east as usize];
+    for step in ecoroute::elevation::edge_grade_profile(&g, west) {
+        assert!((step.grade + 0.04).abs() < 0.002, "{step:?}");
+    }
+    let a = node_at(&g, 0.0, 0.0);
+    let north = g
+        .out_edges(a)
+        .find(|&e| g.edge_head[e as usize] == n1)
+        .unwrap();
+    for step in ecoroute::elevation::edge_grade_profile(&g, north) {
+        assert!(step.grade.abs() < 0.002, "{step:?}");
+    }
+    // Without tiles, no heights (grade 0 everywhere).
+    let (flat, _) = build();
+    assert!(flat.edge_elevation_m(east).is_none());
+    // A folder without tiles is an error naming it.
+    let empty = tempfile::tempdir().unwrap();
+    let err = build_from_xml(
+        Path::new(TOWN),
+        &BuildOptions {
+            srtm_dir: Some(empty.path().to_path_buf()),
+        },
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains(&empty.path().display().to_string()),
+        "{err}"
+    );
 }

@@ -20,6 +20,10 @@
 use std::path::Path;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
+use crate::elevation::{ElevationError, ElevationParams, SrtmTiles, graph_shape_elevation};
+use crate::geometry::curves::{CurveParams, detect_curves, reverse_curves};
 use crate::geometry::geodesy::polyline_length_m;
 use crate::graph::{
     NO_EDGE, RestrictionKind, RoadClass, RoadGraph, StopControl, TurnRestriction, edge_flags,
@@ -46,8 +50,8 @@ pub enum BuildError {
     EmptyNetwork,
     #[error("the road network is too large for 32-bit indices ({0} items)")]
     TooLarge(usize),
-    #[error("elevation: {0}")]
-    Elevation(String),
+    #[error(transparent)]
+    Elevation(#[from] ElevationError),
 }
 
 /// Options of a build; they are recorded in the graph file's header.
@@ -98,7 +102,8 @@ impl Progress for NoProgress {
     fn finish(&mut self) {}
 }
 
-/// Counts per radius band of the curves (per directed edge).
+/// Counts per radius band of the curves, each road's curves once (a two-way road's twin
+/// edges share them), like `road_km`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct CurveBands {
     pub total: u64,
@@ -755,25 +760,38 @@ fn build_inner(
 
     // --- Curves ---------------------------------------------------------------------
     progress.start(Phase::Curves, n_edges as u64);
-    let mut per_edge: Vec<Vec<crate::graph::EdgeCurve>> = vec![Vec::new(); n_edges];
-    for e in 0..n_edges {
-        if g.edge_class[e] == RoadClass::Ferry {
-            continue;
-        }
+    let params = CurveParams::default();
+    // A two-way road's curves are found once, on the edge of the pair with the lower id,
+    // and mirrored for its twin; the edges are independent, so in parallel (the result
+    // does not depend on the thread count: each edge's curves land in its own slot).
+    let is_primary = |e: usize| {
         let rev = g.edge_reverse[e];
-        if rev != NO_EDGE && (rev as usize) < e {
-            per_edge[e] = reversed_curves(&per_edge[rev as usize], g.edge_length_m[e]);
-        } else {
-            per_edge[e] = curves_along(g.edge_shape(e as u32));
-        }
-        if e % 4096 == 0 {
-            progress.advance(4096.min(n_edges as u64));
+        g.edge_class[e] != RoadClass::Ferry && (rev == NO_EDGE || rev as usize > e)
+    };
+    let mut per_edge: Vec<Vec<crate::graph::EdgeCurve>> = (0..n_edges)
+        .into_par_iter()
+        .map(|e| {
+            if is_primary(e) {
+                detect_curves(g.edge_shape(e as u32), &params)
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    progress.advance(n_edges as u64);
+    for e in 0..n_edges {
+        let rev = g.edge_reverse[e];
+        if g.edge_class[e] != RoadClass::Ferry && rev != NO_EDGE && (rev as usize) < e {
+            per_edge[e] = reverse_curves(&per_edge[rev as usize], g.edge_length_m[e]);
         }
     }
+    g.edge_curve_start.reserve(n_edges + 1);
     g.edge_curve_start.push(0);
-    for curves in per_edge {
-        for c in &curves {
-            summary.curves.add(c.radius_m);
+    for (e, curves) in per_edge.into_iter().enumerate() {
+        if is_primary(e) {
+            for c in &curves {
+                summary.curves.add(c.radius_m);
+            }
         }
         g.curves.extend(curves);
         g.edge_curve_start.push(g.curves.len() as u32);
@@ -798,36 +816,18 @@ fn build_inner(
     Ok((g, summary))
 }
 
-/// Curves along one edge's shape, in travel order.
-// Curve detection is the geometry branch's (`geometry::curves`); until it is merged the
-// graph carries no curves, and the summary says so (curves.total = 0).
-fn curves_along(_shape_lonlat: &[[f64; 2]]) -> Vec<crate::graph::EdgeCurve> {
-    Vec::new()
-}
-
-/// The curves of an edge seen from its reverse twin: offsets mirrored, sides swapped.
-fn reversed_curves(
-    curves: &[crate::graph::EdgeCurve],
-    edge_length_m: f32,
-) -> Vec<crate::graph::EdgeCurve> {
-    curves
-        .iter()
-        .rev()
-        .map(|c| crate::graph::EdgeCurve {
-            offset_m: (edge_length_m - c.offset_m).max(0.0),
-            side: match c.side {
-                crate::graph::Side::Left => crate::graph::Side::Right,
-                crate::graph::Side::Right => crate::graph::Side::Left,
-            },
-            ..*c
-        })
-        .collect()
-}
-
-fn add_elevation(_g: &mut RoadGraph, _dir: &Path) -> Result<(), BuildError> {
-    Err(BuildError::Elevation(
-        "elevation is not available in this build yet".to_string(),
-    ))
+/// Heights for every shape point from the SRTM tiles in `dir` that cover the graph.
+fn add_elevation(g: &mut RoadGraph, dir: &Path) -> Result<(), BuildError> {
+    let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+    for p in &g.node_lonlat {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let tiles = SrtmTiles::open_dir_within(dir, [lo[0], lo[1], hi[0], hi[1]])?;
+    g.shape_elevation_m = graph_shape_elevation(g, &tiles, &ElevationParams::default());
+    Ok(())
 }
 
 fn way_segments_length(segments: &[Segment], seg_length_m: &[f64], way: u32) -> f64 {
