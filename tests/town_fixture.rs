@@ -89,7 +89,10 @@ fn graph_is_consistent_and_counts_match_the_drawing() {
         "the stop sign on Park Path (a footway)"
     );
     assert_eq!(s.read.restrictions_via_way_skipped, 1);
-    assert_eq!(s.restrictions, 1);
+    assert_eq!(
+        s.restrictions, 3,
+        "no_left_turn at M, no_u_turn both ways at S10"
+    );
     assert_eq!(s.barriers_on_roads, 1);
 }
 
@@ -200,6 +203,23 @@ fn turn_restriction_forbids_the_left_turn_only() {
         .unwrap();
     assert!(!g.turn_allowed(from[0], east));
     assert!(g.turn_allowed(from[0], west));
+}
+
+#[test]
+fn u_turn_ban_on_a_through_way_forbids_only_the_u_turns() {
+    let (g, _) = build();
+    let s10 = node_at(&g, 1000.0, -300.0);
+    let arriving = arriving(&g, 110, s10);
+    assert_eq!(arriving.len(), 2, "South Street passes through S10");
+    for &a in &arriving {
+        let back = g.edge_reverse[a as usize];
+        assert!(!g.turn_allowed(a, back), "U-turn from edge {a}");
+        let ahead = g
+            .out_edges(s10)
+            .find(|&e| g.edge_way_id[e as usize] == 110 && e != back)
+            .unwrap();
+        assert!(g.turn_allowed(a, ahead), "straight on from edge {a}");
+    }
 }
 
 #[test]

@@ -25,6 +25,7 @@ use rayon::prelude::*;
 use crate::elevation::{ElevationError, ElevationParams, SrtmTiles, graph_shape_elevation};
 use crate::geometry::curves::{CurveParams, detect_curves, reverse_curves};
 use crate::geometry::geodesy::polyline_length_m;
+use crate::geometry::turns::turn_between;
 use crate::graph::{
     NO_EDGE, RestrictionKind, RoadClass, RoadGraph, StopControl, TurnRestriction, edge_flags,
 };
@@ -731,24 +732,42 @@ fn build_inner(
             .filter(|&e| way_of(e) == from_w)
             .collect();
         let to: Vec<u32> = g.out_edges(via).filter(|&e| way_of(e) == to_w).collect();
-        let usable = match r.kind {
-            RestrictionKind::No => !from.is_empty() && !to.is_empty(),
-            // "Only" must name one turn; a to-way passing through the via node is ambiguous.
-            RestrictionKind::Only => !from.is_empty() && to.len() == 1,
+        // A from-way passing through the via node arrives from both sides, a to-way
+        // passing through leaves to both: then the turn the value names (left, right,
+        // straight, U-turn) picks the pairs meant. Where the value names no turn, or no
+        // pair has that shape, the restriction is ambiguous and counted as unmatched.
+        let mut pairs: Vec<(u32, u32)> = from
+            .iter()
+            .flat_map(|&f| to.iter().map(move |&t| (f, t)))
+            .collect();
+        if from.len() > 1 || to.len() > 1 {
+            pairs = match r.turn {
+                Some(turn) => pairs
+                    .into_iter()
+                    .filter(|&(f, t)| {
+                        turn.matches(turn_between(g.edge_shape(f), g.edge_shape(t)).angle_deg)
+                    })
+                    .collect(),
+                None => Vec::new(),
+            };
+        }
+        // An "only" turn must be one turn per approach.
+        let ambiguous_only = r.kind == RestrictionKind::Only && {
+            let mut f: Vec<u32> = pairs.iter().map(|p| p.0).collect();
+            f.dedup();
+            f.len() != pairs.len()
         };
-        if !usable {
+        if pairs.is_empty() || ambiguous_only {
             summary.restrictions_unmatched += 1;
             continue;
         }
-        for &f in &from {
-            for &t in &to {
-                g.restrictions.push(TurnRestriction {
-                    from_edge: f,
-                    via_node: via,
-                    to_edge: t,
-                    kind: r.kind,
-                });
-            }
+        for (f, t) in pairs {
+            g.restrictions.push(TurnRestriction {
+                from_edge: f,
+                via_node: via,
+                to_edge: t,
+                kind: r.kind,
+            });
         }
     }
     g.restrictions

@@ -58,6 +58,9 @@ pub enum Via {
 pub struct OsmRestriction {
     pub relation_id: i64,
     pub kind: RestrictionKind,
+    /// The turn the value names (`no_left_turn` → left), used where the ways alone do not
+    /// say which turn is meant.
+    pub turn: Option<profile::TurnDirection>,
     pub from_way: i64,
     pub via: Via,
     pub to_way: i64,
@@ -177,6 +180,7 @@ impl Collector {
             e.split(';')
                 .any(|v| matches!(v.trim(), "motorcar" | "motor_vehicle"))
         });
+        let turn = value.and_then(profile::restriction_turn);
         let Some(kind) = value.and_then(profile::restriction_kind) else {
             stats.restrictions_other_skipped += 1;
             return;
@@ -212,6 +216,7 @@ impl Collector {
                 self.data.restrictions.push(OsmRestriction {
                     relation_id: id,
                     kind,
+                    turn,
                     from_way,
                     via,
                     to_way,

@@ -529,6 +529,43 @@ pub fn restriction_kind(value: &str) -> Option<crate::graph::RestrictionKind> {
     }
 }
 
+/// The turn a restriction value names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TurnDirection {
+    Left,
+    Right,
+    Straight,
+    UTurn,
+}
+
+impl TurnDirection {
+    /// Whether a signed turn angle (+ = left, degrees) is this kind of turn. The bands
+    /// overlap on purpose: a fork at 40° may be "straight on" or "left".
+    pub fn matches(self, angle_deg: f64) -> bool {
+        match self {
+            TurnDirection::Left => (20.0..=175.0).contains(&angle_deg),
+            TurnDirection::Right => (-175.0..=-20.0).contains(&angle_deg),
+            TurnDirection::Straight => angle_deg.abs() <= 50.0,
+            TurnDirection::UTurn => angle_deg.abs() >= 120.0,
+        }
+    }
+}
+
+/// `no_left_turn` → left, `only_straight_on` → straight, `no_u_turn` → U-turn; `None` for
+/// values naming no turn (`no_entry`, `no_exit`).
+pub fn restriction_turn(value: &str) -> Option<TurnDirection> {
+    let rest = value
+        .strip_prefix("no_")
+        .or_else(|| value.strip_prefix("only_"))?;
+    match rest {
+        "left_turn" => Some(TurnDirection::Left),
+        "right_turn" => Some(TurnDirection::Right),
+        "straight_on" => Some(TurnDirection::Straight),
+        "u_turn" => Some(TurnDirection::UTurn),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -628,6 +665,21 @@ mod tests {
         let c = node_control(&[("highway", "stop"), ("stop", "all")]).unwrap();
         assert_eq!(c.scope, StopScope::All);
         assert!(node_control(&[("highway", "crossing")]).is_none());
+    }
+
+    #[test]
+    fn restriction_turns() {
+        assert_eq!(restriction_turn("no_left_turn"), Some(TurnDirection::Left));
+        assert_eq!(
+            restriction_turn("only_straight_on"),
+            Some(TurnDirection::Straight)
+        );
+        assert_eq!(restriction_turn("no_u_turn"), Some(TurnDirection::UTurn));
+        assert_eq!(restriction_turn("no_entry"), None);
+        assert!(TurnDirection::Left.matches(90.0) && !TurnDirection::Left.matches(-90.0));
+        assert!(TurnDirection::Right.matches(-85.0) && !TurnDirection::Right.matches(5.0));
+        assert!(TurnDirection::Straight.matches(-8.0) && !TurnDirection::Straight.matches(90.0));
+        assert!(TurnDirection::UTurn.matches(178.0) && !TurnDirection::UTurn.matches(60.0));
     }
 
     #[test]
