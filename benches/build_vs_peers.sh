@@ -17,18 +17,26 @@ TIME=/usr/bin/time
 cargo build --release --quiet --manifest-path "$ROOT/Cargo.toml" --bin ecoroute
 BIN="$ROOT/target/release/ecoroute"
 
-measure() {  # measure <label> <cmd...>: wall seconds and peak RSS from /usr/bin/time -v
-  local label="$1"; shift
-  "$TIME" -v "$@" > "$OUT/$label.out" 2> "$OUT/$label.time"
-  local wall rss
-  wall=$(awk -F': ' '/Elapsed \(wall clock\)/{print $2}' "$OUT/$label.time" |
-         awk -F: '{ if (NF==3) print $1*3600+$2*60+$3; else print $1*60+$2 }')
-  rss=$(awk -F': ' '/Maximum resident set size/{print $2}' "$OUT/$label.time")
-  printf '%-22s %8.2f s %8.1f MiB\n' "$label" "$wall" "$(echo "$rss / 1024" | bc -l)"
+report() {  # report <label> <time -v log>: wall, CPU (user+sys) and peak RSS
+  awk -F': ' -v label="$1" '
+    /Elapsed \(wall clock\)/ { n = split($2, t, ":"); wall = (n == 3) ? t[1]*3600 + t[2]*60 + t[3] : t[1]*60 + t[2] }
+    /User time \(seconds\)/ { cpu += $2 }
+    /System time \(seconds\)/ { cpu += $2 }
+    /Maximum resident set size/ { rss = $2 / 1024 }
+    END { printf "%-28s wall %7.2f s   cpu %7.2f s   peak RSS %7.1f MiB\n", label, wall, cpu, rss }' "$2"
 }
 
-echo "extract: $PBF ($(nproc) cores; load: $(cut -d' ' -f1-3 /proc/loadavg))"
+measure() {  # measure <label> <cmd...>
+  local label="$1"; shift
+  "$TIME" -v "$@" > "$OUT/$label.out" 2> "$OUT/$label.time"
+  report "$label" "$OUT/$label.time"
+}
+
+echo "extract: $PBF ($(nproc) cores; load average before: $(cut -d' ' -f1-3 /proc/loadavg))"
 measure "ecoroute build" "$BIN" build "$PBF" -o "$OUT/graph.bin" --json
-measure "ecoroute load" "$BIN" inspect "$OUT/graph.bin" --stops --geojson -o "$OUT/stops.json"
-"$PEERS/osrm_prepare.sh" "$PBF" "$OUT/osrm" | grep -E '^(extract|partition|customize):'
-"$PEERS/valhalla_prepare.sh" "$PBF" "$OUT/valhalla" | grep -E '^build_tiles:'
+measure "ecoroute load (inspect)" "$BIN" inspect "$OUT/graph.bin" --stops --geojson -o "$OUT/stops.json"
+"$PEERS/osrm_prepare.sh" "$PBF" "$OUT/osrm" > "$OUT/osrm.out"
+for step in extract partition customize; do report "osrm-$step" "$OUT/osrm/$step.log"; done
+"$PEERS/valhalla_prepare.sh" "$PBF" "$OUT/valhalla" > "$OUT/valhalla.out"
+report "valhalla_build_tiles" "$OUT/valhalla/build_tiles.log"
+echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
