@@ -55,3 +55,19 @@ fn every_extract_builds() {
         }
     }
 }
+
+#[test]
+fn a_pbf_read_in_parallel_gives_the_same_file_every_time() {
+    let path = Path::new(OSM_DIR).join("liechtenstein.osm.pbf");
+    let meta = GraphMeta::default();
+    let build = || {
+        build_from_file(&path, &BuildOptions::default(), &mut NoProgress)
+            .unwrap()
+            .0
+            .to_bytes(&meta)
+    };
+    let first = build();
+    for _ in 0..2 {
+        assert!(build() == first, "liechtenstein built differently");
+    }
+}
