@@ -16,14 +16,22 @@
 //!    threshold. Runs of one sign that touch are merged; a sign change always splits.
 //! 4. Angle: the smoothed heading after the run minus the one before. Smoothing conserves
 //!    the total heading change, so this is exact once the run spans the kernel's spread, and
-//!    robust to vertex noise (it averages the heading of the straights either side).
-//!    Runs under `min_angle_deg` are dropped: that is the noise filter, since vertex jitter
-//!    of a few decimetres cannot turn a road by 10° (that needs metres of lateral drift).
-//! 5. Arc: the core of the run, where |curvature| ≥ half its peak, recomputed with a window
-//!    matched to the run (a tight corner is shorter than the detection window). Radius: a
-//!    geometric least-squares circle fit to the input vertices in the core when there are at
-//!    least [`MIN_FIT_POINTS`] of them and the fit is consistent, else arc length / angle.
-//!    Curves whose radius exceeds `max_radius_m` are dropped.
+//!    robust to vertex noise (it averages the heading of the straights either side); where
+//!    both straights are long enough, their directions refine it. At an S-bend's inflection
+//!    the smoothed heading is a rounded peak: the kernel's pull, which depends on the gap
+//!    between the arcs, is added back, and touching curves are measured again from their
+//!    neighbours' positions. Runs under `min_angle_deg` are dropped: that is the noise
+//!    filter, since vertex jitter of a few decimetres cannot turn a road by 10°.
+//! 5. Radius: a least-squares fit of straight–arc–straight, the arc tangent to both
+//!    straights, to the input vertices (searched over log radius), the straights then
+//!    re-measured up to the fitted tangent points and the arc fitted again. Past 160° (a
+//!    hairpin or loop, where the straights are near parallel) or when that fit fails: a
+//!    circle fit to the vertices of the curvature plateau when it has at least
+//!    [`MIN_FIT_POINTS`] of them and agrees, else plateau length over angle. An arc never
+//!    outruns the shape. Curves whose radius exceeds `max_radius_m` are dropped.
+//! 6. Scales: the steps run with the smoothing window and again with four times it, for
+//!    flat curves that vertex noise fragments at the fine scale; see [`detect_curves`] for
+//!    which pass's curve is kept where both found one.
 
 use crate::geometry::geodesy::{LocalProjection, polyline_length_m};
 use crate::graph::{EdgeCurve, Side};
@@ -70,7 +78,11 @@ impl Default for CurveParams {
     }
 }
 
-/// Curves along `shape_lonlat` (travel order), sorted by offset.
+/// Curves along `shape_lonlat` (travel order), sorted by offset. Degenerate shapes
+/// (fewer than three distinct points, non-finite coordinates) have none. A curve of the
+/// coarse pass with radius at least its window replaces the fine curves it overlaps,
+/// unless exactly one fine curve of its side overlaps it and turns at least 97 % as much
+/// (85 % when another coarse curve lies within a coarse window: their kernels overlap).
 pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<EdgeCurve> {
     let Some(line) = Polyline::new(shape_lonlat) else {
         return Vec::new();
@@ -120,19 +132,38 @@ pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<Edg
         a1 >= b0 && b1 >= a0
     };
     // Where both passes saw the same single curve (one fine curve of the same side turning
-    // at least 85 % as much), the fine one is kept: its kernel is less disturbed by the
-    // neighbouring curves. Where the fine pass saw only a piece of the curve, several
-    // pieces or nothing, the coarse one replaces them.
-    let coarse: Vec<EdgeCurve> = coarse
-        .into_iter()
-        .filter(|c| {
+    // at least 97 % as much, or 85 % when the coarse curve has a neighbour within its
+    // window), the fine one is kept: its kernel is less disturbed by neighbouring curves.
+    // Where the fine pass saw only a piece of the curve, several pieces or nothing, the
+    // coarse one replaces them.
+    // A coarse curve with another within a coarse window of it shares its kernel with
+    // that neighbour, which skews its angle; the fine pass does not suffer from that.
+    let crowded = |c: &EdgeCurve| {
+        coarse.iter().any(|o| {
+            !std::ptr::eq(o, c) && {
+                let ((a0, a1), (b0, b1)) = (span(c), span(o));
+                a1 + coarse_window_m >= b0 && b1 + coarse_window_m >= a0
+            }
+        })
+    };
+    let keep_coarse: Vec<bool> = coarse
+        .iter()
+        .map(|c| {
             let mut seen = fine.iter().filter(|f| overlaps(f, c));
-            let one_to_one = match (seen.next(), seen.next()) {
-                (Some(f), None) => f.side == c.side && f.angle_deg >= 0.85 * c.angle_deg,
+            let fine_agrees = match (seen.next(), seen.next()) {
+                (Some(f), None) => {
+                    let share = f.angle_deg / c.angle_deg;
+                    f.side == c.side && (share >= 0.97 || (share >= 0.85 && crowded(c)))
+                }
                 _ => false,
             };
-            !one_to_one
+            !fine_agrees
         })
+        .collect();
+    let coarse: Vec<EdgeCurve> = coarse
+        .iter()
+        .zip(&keep_coarse)
+        .filter_map(|(c, &keep)| keep.then_some(*c))
         .collect();
     let mut curves: Vec<EdgeCurve> = fine
         .into_iter()
@@ -1169,6 +1200,38 @@ pub(crate) mod tests {
         }
         eprintln!("hairpins: worst radius error {:.1} %", 100.0 * worst);
         assert!(failures.is_empty(), "{}", failures.join("\n"));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(256))]
+        /// Off the sweep's grid: any radius (10–500 m), angle (30–160°), spacing (2–20 m)
+        /// and noise seed.
+        #[test]
+        fn random_arcs_give_radius_and_angle(
+            log_radius in 10f64.ln()..500f64.ln(),
+            angle_deg in 30.0f64..160.0,
+            spacing in 2.0f64..20.0,
+            left in proptest::bool::ANY,
+            seed in 0u64..1_000_000,
+        ) {
+            let radius = log_radius.exp();
+            let arc_m = radius * angle_deg.to_radians();
+            proptest::prop_assume!(arc_m >= 4.0 * spacing);
+            let k = if left { 1.0 / radius } else { -1.0 / radius };
+            let lead = 60.0 + 3.0 * spacing;
+            let shape = road(&[(lead, 0.0), (arc_m, k), (lead, 0.0)], spacing, 0.5, seed);
+            let curves = detect_curves(&shape, &CurveParams::default());
+            proptest::prop_assert_eq!(curves.len(), 1, "{:?}", curves);
+            let c = curves[0];
+            // Short arcs (4 to 8 vertices) drawn at random spacings fare worse than on the
+            // sweep's grid: a 50° arc of 12 m radius at 2.3 m spacing came out at 8.2 m.
+            // They are held to 40 % here; well-sampled ones to the sweep's 10 %.
+            let tol = if arc_m >= WELL_SAMPLED_VERTICES * spacing { 0.10 } else { 0.40 };
+            let r_err = (f64::from(c.radius_m) - radius).abs() / radius;
+            proptest::prop_assert!(r_err <= tol, "radius {} vs {radius}: {c:?}", c.radius_m);
+            proptest::prop_assert!((f64::from(c.angle_deg) - angle_deg).abs() <= 5.0, "{c:?}");
+            proptest::prop_assert_eq!(c.side, if left { Side::Left } else { Side::Right });
+        }
     }
 
     #[test]
