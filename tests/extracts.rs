@@ -71,3 +71,37 @@ fn a_pbf_read_in_parallel_gives_the_same_file_every_time() {
         assert!(build() == first, "liechtenstein built differently");
     }
 }
+
+#[test]
+fn damaged_extracts_are_errors_not_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let pbf = std::fs::read(Path::new(OSM_DIR).join("helsinki.osm.pbf")).unwrap();
+    let cases: [(&str, Vec<u8>); 3] = [
+        ("truncated.osm.pbf", pbf[..pbf.len() / 2].to_vec()),
+        (
+            "garbage.osm.pbf",
+            b"this is not a protocol buffer".repeat(100),
+        ),
+        ("empty.osm.pbf", Vec::new()),
+    ];
+    for (name, bytes) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let err = build_from_file(&path, &BuildOptions::default(), &mut NoProgress)
+            .expect_err(name)
+            .to_string();
+        assert!(err.contains(name), "{name}: {err}");
+    }
+    // OSM XML cut anywhere: an error naming the line, or the part before the cut (which
+    // may hold no roads at all); never a panic.
+    let xml = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fixtures/osm/town.osm"
+    ))
+    .unwrap();
+    for cut in (0..xml.len()).step_by(xml.len() / 37) {
+        let path = dir.path().join("cut.osm");
+        std::fs::write(&path, &xml[..cut]).unwrap();
+        let _ = build_from_file(&path, &BuildOptions::default(), &mut NoProgress);
+    }
+}

@@ -49,6 +49,8 @@ pub enum BuildError {
     },
     #[error("the extract has no drivable road network (no car road with two known nodes)")]
     EmptyNetwork,
+    #[error("{}: the extract has no drivable road network (no car road with two known nodes)", .0.display())]
+    EmptyExtract(std::path::PathBuf),
     #[error("the road network is too large for 32-bit indices ({0} items)")]
     TooLarge(usize),
     #[error(transparent)]
@@ -253,7 +255,10 @@ fn build_with_progress(
     progress.advance(1);
     progress.finish();
     timer.lap(Phase::Read);
-    build_inner(data, options, progress, &mut timer)
+    build_inner(data, options, progress, &mut timer).map_err(|e| match e {
+        BuildError::EmptyNetwork => BuildError::EmptyExtract(path.to_path_buf()),
+        other => other,
+    })
 }
 
 #[derive(Default)]
