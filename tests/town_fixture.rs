@@ -89,6 +89,7 @@ fn graph_is_consistent_and_counts_match_the_drawing() {
         "the stop sign on Park Path (a footway)"
     );
     assert_eq!(s.read.restrictions_via_way_skipped, 1);
+    assert_eq!(s.restrictions_unmatched, 0);
     assert_eq!(
         s.restrictions, 3,
         "no_left_turn at M, no_u_turn both ways at S10"

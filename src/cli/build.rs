@@ -127,10 +127,13 @@ fn print_summary(s: &BuildSummary, seconds: f64, peak_kib: Option<u64>, output: 
         s.stops_in_dropped_components
     );
     println!(
-        "turn restrictions {} (via-way skipped {}, unmatched {}, other skipped {})",
+        "turn restrictions {} (via-way skipped {}, unmatched {}: {} missing, {} no such turn, {} ambiguous; other skipped {})",
         s.restrictions,
         s.read.restrictions_via_way_skipped,
         s.restrictions_unmatched,
+        s.restrictions_missing,
+        s.restrictions_no_such_turn,
+        s.restrictions_ambiguous,
         s.read.restrictions_other_skipped
     );
     let d = &s.dropped;

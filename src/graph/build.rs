@@ -195,8 +195,19 @@ pub struct BuildSummary {
     /// Control nodes on drivable ways that fell into a dropped component.
     pub stops_in_dropped_components: u64,
     pub restrictions: u64,
-    /// Via-node restrictions whose ways or node did not match the graph.
+    /// Via-node restrictions whose ways or node did not match the graph (the sum of the
+    /// three below).
     pub restrictions_unmatched: u64,
+    /// ... because a way or the via node is not in the graph (outside the extract, not a
+    /// car road, or in a dropped component).
+    pub restrictions_missing: u64,
+    /// ... because the from-way does not arrive at the via node or the to-way does not
+    /// leave it (they do not touch it, or a one-way runs the other way: the turn cannot be
+    /// made anyway).
+    pub restrictions_no_such_turn: u64,
+    /// ... because a way passing through the via node leaves more than one turn and the
+    /// value's turn (left, right, ...) does not single out the ones meant.
+    pub restrictions_ambiguous: u64,
     pub barriers_on_roads: u64,
     pub dropped: Dropped,
     pub read: ReadStats,
@@ -727,6 +738,7 @@ fn build_inner(
             (via, way_index(r.from_way), way_index(r.to_way))
         else {
             summary.restrictions_unmatched += 1;
+            summary.restrictions_missing += 1;
             continue;
         };
         let way_of = |e: u32| segments[drafts[e as usize].seg as usize].way as usize;
@@ -741,6 +753,11 @@ fn build_inner(
         // passing through leaves to both: then the turn the value names (left, right,
         // straight, U-turn) picks the pairs meant. Where the value names no turn, or no
         // pair has that shape, the restriction is ambiguous and counted as unmatched.
+        if from.is_empty() || to.is_empty() {
+            summary.restrictions_unmatched += 1;
+            summary.restrictions_no_such_turn += 1;
+            continue;
+        }
         let mut pairs: Vec<(u32, u32)> = from
             .iter()
             .flat_map(|&f| to.iter().map(move |&t| (f, t)))
@@ -764,6 +781,7 @@ fn build_inner(
         };
         if pairs.is_empty() || ambiguous_only {
             summary.restrictions_unmatched += 1;
+            summary.restrictions_ambiguous += 1;
             continue;
         }
         for (f, t) in pairs {
