@@ -25,8 +25,11 @@ fn main() {
     {
         return;
     }
+    // `cargo test --all-targets` runs this binary without `--bench`: one quick pass then.
+    let measuring = std::env::args().any(|a| a == "--bench");
     let path = Path::new(MALTA);
-    let runs = 5;
+    let runs = if measuring { 5 } else { 1 };
+    let loads = if measuring { 10 } else { 1 };
     let mut build_s = Vec::new();
     let mut phases: Vec<Vec<(String, f64)>> = Vec::new();
     let mut graph = None;
@@ -58,14 +61,14 @@ fn main() {
     let write_s = t.elapsed().as_secs_f64();
     let size = std::fs::metadata(&file).map(|m| m.len()).unwrap_or(0);
     let mut load_s = Vec::new();
-    for _ in 0..10 {
+    for _ in 0..loads {
         let t = Instant::now();
         let back = RoadGraph::load(&file).expect("load");
         load_s.push(t.elapsed().as_secs_f64());
         assert_eq!(back.num_edges(), g.num_edges());
     }
     println!(
-        "malta graph file: {:.1} MiB, write {:.3} s, load median {:.3} s over 10 loads",
+        "malta graph file: {:.1} MiB, write {:.3} s, load median {:.3} s over {loads} loads",
         size as f64 / (1024.0 * 1024.0),
         write_s,
         median(load_s)
