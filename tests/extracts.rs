@@ -92,16 +92,22 @@ fn damaged_extracts_are_errors_not_panics() {
             .to_string();
         assert!(err.contains(name), "{name}: {err}");
     }
-    // OSM XML cut anywhere: an error naming the line, or the part before the cut (which
-    // may hold no roads at all); never a panic.
+    // OSM XML cut anywhere before its end: an error naming the file and line, never a
+    // panic or a partial graph.
     let xml = std::fs::read(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/fixtures/osm/town.osm"
     ))
     .unwrap();
-    for cut in (0..xml.len()).step_by(xml.len() / 37) {
+    for cut in (0..xml.len() - 10).step_by(xml.len() / 37) {
         let path = dir.path().join("cut.osm");
         std::fs::write(&path, &xml[..cut]).unwrap();
-        let _ = build_from_file(&path, &BuildOptions::default(), &mut NoProgress);
+        let err = build_from_file(&path, &BuildOptions::default(), &mut NoProgress)
+            .expect_err("a cut file")
+            .to_string();
+        assert!(
+            err.contains("cut.osm") && err.contains("line"),
+            "cut at {cut}: {err}"
+        );
     }
 }

@@ -77,6 +77,8 @@ pub fn read_xml_bytes(text: &[u8]) -> Result<OsmData, (u64, String)> {
     let mut buf = Vec::new();
     let mut collector = Collector::new();
     let mut pending = Pending::default();
+    // Whether `<osm>` was opened / closed: a file cut short must not pass for a whole one.
+    let (mut osm_opened, mut osm_closed) = (false, false);
     loop {
         let position = reader.buffer_position();
         let event = reader
@@ -90,6 +92,10 @@ pub fn read_xml_bytes(text: &[u8]) -> Result<OsmData, (u64, String)> {
                 let name = <str as ToOwned>::to_owned(name.as_ref());
                 let a = attrs(e).map_err(wrap)?;
                 match name.as_str() {
+                    "osm" => {
+                        osm_opened = true;
+                        osm_closed = is_empty;
+                    }
                     "node" | "way" | "relation" => {
                         let kind = match name.as_str() {
                             "node" => ElementKind::Node,
@@ -152,7 +158,15 @@ pub fn read_xml_bytes(text: &[u8]) -> Result<OsmData, (u64, String)> {
             Event::End(ref e) => {
                 if matches!(e.name().as_ref(), "node" | "way" | "relation") {
                     flush(&mut collector, &mut pending);
+                } else if e.name().as_ref() == "osm" {
+                    osm_closed = true;
                 }
+            }
+            Event::Eof if !osm_opened => {
+                return Err((position, "no <osm> element: not an OSM XML file".into()));
+            }
+            Event::Eof if !osm_closed => {
+                return Err((position, "the file ends before </osm> (truncated?)".into()));
             }
             Event::Eof => break,
             _ => {}
@@ -208,6 +222,17 @@ mod tests {
         assert_eq!(d.controls.len(), 1);
         assert_eq!(d.restrictions.len(), 1);
         assert_eq!(d.stats.ways_read, 2);
+    }
+
+    #[test]
+    fn a_file_cut_short_is_an_error() {
+        let xml = b"<?xml version=\"1.0\"?>\n<osm version=\"0.6\">\n  <node id=\"1\" lat=\"35\" lon=\"14\"/>\n";
+        let (byte, msg) = read_xml_bytes(xml).unwrap_err();
+        assert!(msg.contains("</osm>"), "{msg}");
+        assert_eq!(line_of(xml, byte), 4);
+        let (_, msg) = read_xml_bytes(b"").unwrap_err();
+        assert!(msg.contains("no <osm>"), "{msg}");
+        assert!(read_xml_bytes(b"<osm/>").is_ok());
     }
 
     #[test]
