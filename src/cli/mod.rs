@@ -3,10 +3,15 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
-pub mod build;
-pub mod inspect;
-
 use clap::{Parser, Subcommand};
+
+pub mod build;
+pub mod calibrate;
+pub mod common;
+pub mod cycle;
+pub mod inspect;
+pub mod synth;
+pub mod trace_csv;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -21,6 +26,14 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Energy of a drive trace (CSV) for a vehicle.
+    Cycle(cycle::CycleArgs),
+    /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
+    Calibrate(calibrate::CalibrateArgs),
+    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
+    Synth(synth::Args),
+    /// A single corner's share of a stretch's energy against the straights either side.
+    SynthHorizon(synth::HorizonArgs),
     /// Build a road graph file from an OSM extract
     Build(build::Args),
     /// Export curves or stops of a graph file as GeoJSON
@@ -31,6 +44,10 @@ pub enum Command {
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Cycle(args) => cycle::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
+        Command::Synth(args) => synth::run(args),
+        Command::SynthHorizon(args) => synth::run_horizon(args),
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
     }
