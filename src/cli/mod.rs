@@ -5,9 +5,11 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod build;
 pub mod calibrate;
 pub mod common;
 pub mod cycle;
+pub mod inspect;
 pub mod synth;
 pub mod trace_csv;
 
@@ -32,6 +34,10 @@ pub enum Command {
     Synth(synth::Args),
     /// A single corner's share of a stretch's energy against the straights either side.
     SynthHorizon(synth::HorizonArgs),
+    /// Build a road graph file from an OSM extract
+    Build(build::Args),
+    /// Export curves or stops of a graph file as GeoJSON
+    Inspect(inspect::Args),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -42,5 +48,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Synth(args) => synth::run(args),
         Command::SynthHorizon(args) => synth::run_horizon(args),
+        Command::Build(args) => build::run(args),
+        Command::Inspect(args) => inspect::run(args),
     }
 }
