@@ -5,18 +5,29 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod openapi;
+
 #[derive(Debug, Parser)]
-#[command(name = "ecoroute", version, about = "Eco-routing: which way costs the least energy")]
+#[command(
+    name = "ecoroute",
+    version,
+    about = "Eco-routing: which way costs the least energy"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Print the HTTP API's OpenAPI document (YAML; `--json` for JSON).
+    Openapi(openapi::Args),
+}
 
 /// Parses the process arguments and runs the chosen subcommand.
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    match cli.command {}
+    match cli.command {
+        Command::Openapi(args) => openapi::run(args),
+    }
 }

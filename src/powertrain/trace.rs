@@ -95,7 +95,10 @@ impl DriveTrace {
                 return Err(TraceError::NegativeSpeed { index, speed_mps });
             }
         }
-        for (field, values) in [("grade", &self.grade), ("lat_accel_mps2", &self.lat_accel_mps2)] {
+        for (field, values) in [
+            ("grade", &self.grade),
+            ("lat_accel_mps2", &self.lat_accel_mps2),
+        ] {
             if let Some(index) = values.iter().position(|v| !v.is_finite()) {
                 return Err(TraceError::NotFinite { index, field });
             }

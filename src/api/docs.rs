@@ -1,0 +1,55 @@
+//! The OpenAPI document, generated from the handlers' annotations, and its endpoints.
+//! The top-level `openapi.yaml` is this document as YAML; a test keeps it current.
+
+use axum::Router;
+use axum::http::header;
+use axum::response::IntoResponse;
+use axum::routing::get;
+use utoipa::OpenApi;
+use utoipa_swagger_ui::SwaggerUi;
+
+use super::state::AppState;
+use super::{error, ops};
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "ecoroute",
+        description = "Eco-routing: which way costs the least energy. Native API under /v1 \
+                       (coordinates are [lon, lat], GeoJSON order) and OSRM-compatible \
+                       /route, /table and /nearest.",
+        license(name = "MIT OR Apache-2.0"),
+    ),
+    paths(ops::health, ops::ready, ops::metrics_text),
+    components(schemas(error::ErrorBody)),
+    tags(
+        (name = "native", description = "ecoroute's own JSON API"),
+        (name = "osrm", description = "OSRM-compatible endpoints"),
+        (name = "ops", description = "Health, readiness and metrics"),
+    )
+)]
+pub struct ApiDoc;
+
+/// The document as YAML, exactly as committed in `openapi.yaml`.
+pub fn openapi_yaml() -> Result<String, String> {
+    ApiDoc::openapi().to_yaml().map_err(|err| err.to_string())
+}
+
+/// The document as pretty JSON, as served at `/openapi.json`.
+pub fn openapi_json() -> Result<String, serde_json::Error> {
+    ApiDoc::openapi().to_pretty_json()
+}
+
+pub fn routes() -> Router<AppState> {
+    Router::new()
+        .route("/openapi.yaml", get(serve_yaml))
+        .merge(SwaggerUi::new("/docs").url("/openapi.json", ApiDoc::openapi()))
+}
+
+async fn serve_yaml() -> axum::response::Response {
+    match openapi_yaml() {
+        Ok(yaml) => ([(header::CONTENT_TYPE, "application/yaml")], yaml).into_response(),
+        Err(err) => error::ApiError::internal(format!("cannot render the OpenAPI document: {err}"))
+            .into_response(),
+    }
+}

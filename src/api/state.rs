@@ -1,0 +1,146 @@
+//! What every handler shares: the road graph (and the engine that routes on it), the
+//! limits, the concurrency budget and the readiness checks of optional backends.
+
+use std::future::Future;
+use std::pin::Pin;
+use std::sync::Arc;
+
+use tokio::sync::{OwnedSemaphorePermit, Semaphore};
+
+use super::error::ApiError;
+use crate::graph::RoadGraph;
+
+/// Limits that keep one request from taking the server down. Every one is a `serve` flag.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// Largest request body accepted (413 above).
+    pub max_body_bytes: usize,
+    /// Requests worked on at once; one more gets 503 with `Retry-After` instead of a queue.
+    pub max_in_flight: usize,
+    /// Seconds a client is told to wait when shed.
+    pub retry_after_s: u32,
+    /// Deadline for one request; past it the answer is 504 `Timeout`.
+    pub request_timeout_ms: u64,
+    /// Most intermediate points (vias) on one route.
+    pub max_vias: usize,
+    /// Most alternative routes asked for.
+    pub max_alternatives: usize,
+    /// Most sources × destinations cells in one matrix or table.
+    pub max_matrix_cells: usize,
+    /// Most coordinates in one matrix or table request.
+    pub max_matrix_locations: usize,
+    /// Most samples in one cycle trace.
+    pub max_cycle_samples: usize,
+    /// Snapping radius used when a request names none.
+    pub default_snap_radius_m: f64,
+    /// Largest snapping radius a request may ask for.
+    pub max_snap_radius_m: f64,
+    /// Most features in one map overlay answer.
+    pub max_features: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_body_bytes: 2 * 1024 * 1024,
+            max_in_flight: 64,
+            retry_after_s: 1,
+            request_timeout_ms: 30_000,
+            max_vias: 25,
+            max_alternatives: 5,
+            max_matrix_cells: 10_000,
+            max_matrix_locations: 200,
+            max_cycle_samples: 100_000,
+            default_snap_radius_m: 500.0,
+            max_snap_radius_m: 5_000.0,
+            max_features: 10_000,
+        }
+    }
+}
+
+/// A boxed future, so that checks of different backends fit one list.
+pub type BoxFuture<'a, T> = Pin<Box<dyn Future<Output = T> + Send + 'a>>;
+
+/// A backend `/ready` must find reachable, such as the database.
+pub trait ReadinessCheck: Send + Sync {
+    /// Short name shown in `/ready`, e.g. `database`.
+    fn name(&self) -> &str;
+    /// `Err` with the reason when the backend cannot be used.
+    fn check(&self) -> BoxFuture<'_, Result<(), String>>;
+}
+
+/// A slot of the in-flight budget. The shedding middleware takes it for the request;
+/// blocking work holds a clone until it really ends, so a request that timed out cannot
+/// leave unbounded work running behind the budget's back.
+#[derive(Clone)]
+pub struct InFlightPermit(#[allow(dead_code)] Arc<OwnedSemaphorePermit>);
+
+/// Shared state of the service. Cheap to clone.
+#[derive(Clone)]
+pub struct AppState {
+    pub graph: Arc<RoadGraph>,
+    pub limits: Arc<Limits>,
+    /// Where the graph came from (file path or `fixture`), shown by `/ready`.
+    pub graph_source: Arc<str>,
+    readiness: Arc<[Arc<dyn ReadinessCheck>]>,
+    in_flight: Arc<Semaphore>,
+}
+
+impl AppState {
+    pub fn new(graph: Arc<RoadGraph>, limits: Limits, graph_source: impl Into<Arc<str>>) -> Self {
+        let permits = limits.max_in_flight.max(1);
+        Self {
+            graph,
+            limits: Arc::new(limits),
+            graph_source: graph_source.into(),
+            readiness: Arc::from(Vec::new()),
+            in_flight: Arc::new(Semaphore::new(permits)),
+        }
+    }
+
+    /// Adds a backend that `/ready` checks (the persistence layer adds its database).
+    pub fn with_readiness_check(mut self, check: Arc<dyn ReadinessCheck>) -> Self {
+        let mut checks: Vec<_> = self.readiness.iter().cloned().collect();
+        checks.push(check);
+        self.readiness = Arc::from(checks);
+        self
+    }
+
+    pub fn readiness_checks(&self) -> &[Arc<dyn ReadinessCheck>] {
+        &self.readiness
+    }
+
+    /// A slot of the in-flight budget, or `None` when all are taken.
+    pub fn try_acquire_in_flight(&self) -> Option<InFlightPermit> {
+        Arc::clone(&self.in_flight)
+            .try_acquire_owned()
+            .ok()
+            .map(|permit| InFlightPermit(Arc::new(permit)))
+    }
+
+    /// Requests being worked on now (including blocking work left by timed-out ones).
+    pub fn in_flight(&self) -> usize {
+        self.limits.max_in_flight.max(1) - self.in_flight.available_permits()
+    }
+
+    /// Runs CPU-bound work (routing, simulation) on the blocking pool, off the async
+    /// workers, holding `permit` until the work ends. A panic inside becomes a 500.
+    pub async fn run_blocking<T, F>(
+        &self,
+        permit: Option<InFlightPermit>,
+        work: F,
+    ) -> Result<T, ApiError>
+    where
+        T: Send + 'static,
+        F: FnOnce() -> T + Send + 'static,
+    {
+        let task = tokio::task::spawn_blocking(move || {
+            let _permit = permit;
+            work()
+        });
+        task.await.map_err(|err| {
+            tracing::error!(error = %err, "blocking work failed");
+            ApiError::internal("the request failed inside the server; it has been logged")
+        })
+    }
+}
