@@ -53,6 +53,45 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Readiness'
+  /v1/map/features:
+    get:
+      tags:
+      - native
+      summary: Curves or stop controls inside a box, as GeoJSON points.
+      operationId: map_features
+      parameters:
+      - name: bbox
+        in: query
+        description: '`min_lon,min_lat,max_lon,max_lat` in degrees.'
+        required: true
+        schema:
+          type: string
+        example: 14.45,35.85,14.52,35.92
+      - name: kind
+        in: query
+        description: '`curves` (curves along roads) or `stops` (stop controls facing a direction of travel).'
+        required: true
+        schema:
+          $ref: '#/components/schemas/FeatureKind'
+      responses:
+        '200':
+          description: GeoJSON FeatureCollection of points
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FeatureCollection'
+        '400':
+          description: Malformed or out-of-range bbox or kind
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '503':
+          description: Over the concurrency limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
 components:
   schemas:
     CheckResult:
@@ -82,6 +121,89 @@ components:
         message:
           type: string
           description: What went wrong, naming the field or parameter.
+    Feature:
+      type: object
+      required:
+      - type
+      - geometry
+      - properties
+      properties:
+        geometry:
+          $ref: '#/components/schemas/PointGeometry'
+        properties:
+          $ref: '#/components/schemas/FeatureProperties'
+        type:
+          type: string
+          description: Always `Feature`.
+    FeatureCollection:
+      type: object
+      required:
+      - type
+      - features
+      - truncated
+      properties:
+        features:
+          type: array
+          items:
+            $ref: '#/components/schemas/Feature'
+        truncated:
+          type: boolean
+          description: True when the box held more than the server's feature limit and the list was cut.
+        type:
+          type: string
+          description: Always `FeatureCollection`.
+    FeatureProperties:
+      type: object
+      required:
+      - kind
+      - edge
+      - way_id
+      properties:
+        angle_deg:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'Curves: total heading change, positive.'
+        arc_length_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'Curves: length of the curved part.'
+        control:
+          type:
+          - string
+          - 'null'
+          description: 'Stops: `stop`, `give_way`, `traffic_signals`, ...'
+        edge:
+          type: integer
+          format: int32
+          description: 'The directed edge (curves: one of the two directions of a two-way road).'
+          minimum: 0
+        kind:
+          type: string
+          description: '`curve` or `stop`.'
+        node_osm_id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'Stops: OSM id of the node the control stands at.'
+        radius_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'Curves: radius of the arc.'
+        side:
+          type:
+          - string
+          - 'null'
+          description: 'Curves: `left` or `right`, seen along the edge.'
+        way_id:
+          type: integer
+          format: int64
     GraphInfo:
       type: object
       required:
@@ -110,6 +232,21 @@ components:
           description: Always `ok` while the process answers.
         version:
           type: string
+    PointGeometry:
+      type: object
+      required:
+      - type
+      - coordinates
+      properties:
+        coordinates:
+          type: array
+          items:
+            type: number
+            format: double
+          description: '`[lon, lat]`.'
+        type:
+          type: string
+          description: Always `Point`.
     Readiness:
       type: object
       required:

@@ -9,7 +9,7 @@ use utoipa::OpenApi;
 use utoipa_swagger_ui::SwaggerUi;
 
 use super::state::AppState;
-use super::{error, ops};
+use super::{error, native, ops};
 
 #[derive(OpenApi)]
 #[openapi(
@@ -20,7 +20,12 @@ use super::{error, ops};
                        /route, /table and /nearest.",
         license(name = "MIT OR Apache-2.0"),
     ),
-    paths(ops::health, ops::ready, ops::metrics_text),
+    paths(
+        ops::health,
+        ops::ready,
+        ops::metrics_text,
+        native::features::map_features,
+    ),
     components(schemas(error::ErrorBody)),
     tags(
         (name = "native", description = "ecoroute's own JSON API"),

@@ -10,11 +10,15 @@
 //!   the body size limit (413).
 //!
 //! Another component (persistence: stored vehicles and drivers, jobs, keys) hooks in by
-//! adding its own `routes()` to [`work_routes`] and, for `/ready`, a
-//! [`ReadinessCheck`] through [`AppState::with_readiness_check`].
+//! adding its own `routes()` to [`work_routes`], a [`ReadinessCheck`] for `/ready`
+//! ([`AppState::with_readiness_check`]), a [`ProfileSource`] so that stored vehicle and
+//! driver ids resolve like presets ([`AppState::with_profile_source`]), and an auth
+//! middleware that puts a [`Caller`] into the request's extensions.
 
+pub mod coords;
 pub mod docs;
 pub mod error;
+pub mod extract;
 pub mod middleware;
 pub mod native;
 pub mod ops;
@@ -32,7 +36,9 @@ use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetReques
 use tower_http::trace::TraceLayer;
 
 pub use error::{ApiError, ErrorBody};
-pub use state::{AppState, InFlightPermit, Limits, ReadinessCheck};
+pub use state::{
+    AppState, Caller, InFlightPermit, Limits, ProfileKind, ProfileSource, ReadinessCheck,
+};
 
 const REQUEST_ID: &str = "x-request-id";
 

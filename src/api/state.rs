@@ -69,6 +69,33 @@ pub trait ReadinessCheck: Send + Sync {
     fn check(&self) -> BoxFuture<'_, Result<(), String>>;
 }
 
+/// Who is calling, as the authentication layer (persistence) found out. It inserts this
+/// into the request's extensions; without it every request is anonymous.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Caller {
+    pub tenant_id: Option<String>,
+}
+
+/// Which kind of profile a request names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProfileKind {
+    Vehicle,
+    Driver,
+}
+
+/// Stored vehicle and driver profiles (persistence implements it): routes, matrices and
+/// cycle evaluation look a name up here when it is not a preset.
+pub trait ProfileSource: Send + Sync {
+    /// The stored JSON document (a `Vehicle` or `Driver`) of that id visible to
+    /// `caller`, or `None` when there is none (or it belongs to another tenant).
+    fn document(
+        &self,
+        caller: &Caller,
+        kind: ProfileKind,
+        id: &str,
+    ) -> BoxFuture<'_, Result<Option<serde_json::Value>, ApiError>>;
+}
+
 /// A slot of the in-flight budget. The shedding middleware takes it for the request;
 /// blocking work holds a clone until it really ends, so a request that timed out cannot
 /// leave unbounded work running behind the budget's back.
@@ -83,6 +110,7 @@ pub struct AppState {
     /// Where the graph came from (file path or `fixture`), shown by `/ready`.
     pub graph_source: Arc<str>,
     readiness: Arc<[Arc<dyn ReadinessCheck>]>,
+    profiles: Option<Arc<dyn ProfileSource>>,
     in_flight: Arc<Semaphore>,
 }
 
@@ -94,6 +122,7 @@ impl AppState {
             limits: Arc::new(limits),
             graph_source: graph_source.into(),
             readiness: Arc::from(Vec::new()),
+            profiles: None,
             in_flight: Arc::new(Semaphore::new(permits)),
         }
     }
@@ -104,6 +133,16 @@ impl AppState {
         checks.push(check);
         self.readiness = Arc::from(checks);
         self
+    }
+
+    /// Adds the store of custom vehicle and driver profiles.
+    pub fn with_profile_source(mut self, profiles: Arc<dyn ProfileSource>) -> Self {
+        self.profiles = Some(profiles);
+        self
+    }
+
+    pub fn profile_source(&self) -> Option<&Arc<dyn ProfileSource>> {
+        self.profiles.as_ref()
     }
 
     pub fn readiness_checks(&self) -> &[Arc<dyn ReadinessCheck>] {

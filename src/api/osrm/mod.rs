@@ -1,6 +1,8 @@
 //! OSRM-compatible endpoints: `/route/v1`, `/table/v1`, `/nearest/v1`, with OSRM's
 //! response shapes and codes, so that existing OSRM clients work unchanged.
 
+pub mod params;
+
 use axum::Router;
 
 use super::state::AppState;
