@@ -5,7 +5,11 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod calibrate;
+pub mod cycle;
 pub mod openapi;
+pub mod trace_csv;
+pub mod vehicle_arg;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -20,6 +24,10 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Energy of a drive trace (CSV) for a vehicle.
+    Cycle(cycle::CycleArgs),
+    /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
+    Calibrate(calibrate::CalibrateArgs),
     /// Print the HTTP API's OpenAPI document (YAML; `--json` for JSON).
     Openapi(openapi::Args),
 }
@@ -28,6 +36,8 @@ pub enum Command {
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Cycle(args) => cycle::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::Openapi(args) => openapi::run(args),
     }
 }
