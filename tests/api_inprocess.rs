@@ -106,3 +106,79 @@ async fn metrics_and_documents_are_served() {
     let (status, _, _) = call(state, get("/docs/")).await;
     assert_eq!(status, StatusCode::OK);
 }
+
+fn post_json(uri: &str, body: &serde_json::Value) -> Request<Body> {
+    Request::builder()
+        .method("POST")
+        .uri(uri)
+        .header(header::CONTENT_TYPE, "application/json")
+        .body(Body::from(body.to_string()))
+        .expect("request")
+}
+
+#[tokio::test]
+async fn cycle_evaluation_matches_the_powertrain() {
+    let time_s: Vec<f64> = (0..=60).map(f64::from).collect();
+    let speed_mps: Vec<f64> = time_s.iter().map(|&t| (t * 0.5).min(15.0)).collect();
+    let body =
+        serde_json::json!({"time_s": time_s, "speed_mps": speed_mps, "vehicle": "volt-2013"});
+    let (status, _, bytes) = call(empty_state(), post_json("/v1/cycles/evaluate", &body)).await;
+    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    assert_eq!(status, StatusCode::OK, "{json}");
+    let vehicle = ecoroute::powertrain::presets::get("volt-2013").unwrap();
+    let trace = ecoroute::powertrain::DriveTrace::new(time_s, speed_mps);
+    let direct = ecoroute::powertrain::simulate(&vehicle, &trace).unwrap();
+    assert_eq!(json["dc_wh"].as_f64().unwrap(), direct.dc_wh);
+    assert_eq!(json["distance_m"].as_f64().unwrap(), direct.distance_m);
+    assert!(json["breakdown"]["aerodynamic_wh"].as_f64().unwrap() > 0.0);
+}
+
+#[tokio::test]
+async fn presets_are_listed_fetched_and_accepted_back_inline() {
+    let (status, _, bytes) = call(empty_state(), get("/v1/vehicles")).await;
+    assert_eq!(status, StatusCode::OK);
+    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    assert!(
+        json["profiles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["id"] == "volt-2013")
+    );
+    let (status, _, bytes) = call(empty_state(), get("/v1/vehicles/volt-2013")).await;
+    assert_eq!(status, StatusCode::OK);
+    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    let body = serde_json::json!({"time_s": [0, 1, 2], "speed_mps": [0, 1, 2], "vehicle": json["document"]});
+    let (status, _, _) = call(empty_state(), post_json("/v1/cycles/evaluate", &body)).await;
+    assert_eq!(status, StatusCode::OK);
+
+    let (status, _, bytes) = call(empty_state(), get("/v1/drivers/typical")).await;
+    assert_eq!(status, StatusCode::OK);
+    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    assert!(json["document"]["a_lat_max_mps2"].is_number());
+    for (uri, code) in [
+        ("/v1/vehicles/delorean", "NotFound"),
+        ("/v1/drivers/stig", "NotFound"),
+    ] {
+        let (status, _, bytes) = call(empty_state(), get(uri)).await;
+        assert_eq!(status, StatusCode::NOT_FOUND);
+        let err: ErrorBody = serde_json::from_slice(&bytes).unwrap();
+        assert_eq!(err.code, code);
+    }
+}
+
+#[tokio::test]
+async fn bad_traces_are_400_naming_the_problem() {
+    for body in [
+        serde_json::json!({"time_s": [0, 1, 2], "speed_mps": [0, 1]}),
+        serde_json::json!({"time_s": [0, 2, 1], "speed_mps": [0, 1, 1]}),
+        serde_json::json!({"time_s": [0, 1], "speed_mps": [0, -3]}),
+        serde_json::json!({"time_s": [0, 1], "speed_mps": [0, 1], "initial_soc": -0.5}),
+        serde_json::json!({"time_s": [0, 1], "speed_mps": [0, 1], "vehicle": {"name": "x"}}),
+    ] {
+        let (status, _, bytes) = call(empty_state(), post_json("/v1/cycles/evaluate", &body)).await;
+        assert_eq!(status, StatusCode::BAD_REQUEST, "{body}");
+        let err: ErrorBody = serde_json::from_slice(&bytes).unwrap();
+        assert_eq!(err.code, "InvalidParameter", "{body}");
+    }
+}

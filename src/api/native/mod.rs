@@ -1,12 +1,20 @@
 //! ecoroute's own JSON API under `/v1`. Coordinates are `[lon, lat]` everywhere.
 
+pub mod cycles;
 pub mod features;
+pub mod profiles;
 
 use axum::Router;
-use axum::routing::get;
+use axum::routing::{get, post};
 
 use super::state::AppState;
 
 pub fn routes() -> Router<AppState> {
-    Router::new().route("/v1/map/features", get(features::map_features))
+    Router::new()
+        .route("/v1/cycles/evaluate", post(cycles::evaluate_cycle))
+        .route("/v1/vehicles", get(profiles::list_vehicles))
+        .route("/v1/vehicles/{id}", get(profiles::get_vehicle))
+        .route("/v1/drivers", get(profiles::list_drivers))
+        .route("/v1/drivers/{id}", get(profiles::get_driver))
+        .route("/v1/map/features", get(features::map_features))
 }

@@ -2,6 +2,7 @@
 //! response shapes and codes, so that existing OSRM clients work unchanged.
 
 pub mod params;
+pub mod shapes;
 
 use axum::Router;
 
