@@ -3,6 +3,9 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
+pub mod build;
+pub mod inspect;
+
 use clap::{Parser, Subcommand};
 
 pub mod calibrate;
@@ -30,6 +33,10 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Print the HTTP API's OpenAPI document (YAML; `--json` for JSON).
     Openapi(openapi::Args),
+    /// Build a road graph file from an OSM extract
+    Build(build::Args),
+    /// Export curves or stops of a graph file as GeoJSON
+    Inspect(inspect::Args),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -39,5 +46,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Cycle(args) => cycle::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Openapi(args) => openapi::run(args),
+        Command::Build(args) => build::run(args),
+        Command::Inspect(args) => inspect::run(args),
     }
 }
