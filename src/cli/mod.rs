@@ -5,6 +5,7 @@
 
 pub mod build;
 pub mod inspect;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 
@@ -37,6 +38,8 @@ pub enum Command {
     Build(build::Args),
     /// Export curves or stops of a graph file as GeoJSON
     Inspect(inspect::Args),
+    /// Serve the HTTP API (native /v1 and OSRM-compatible endpoints).
+    Serve(serve::Args),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -48,5 +51,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Openapi(args) => openapi::run(args),
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }

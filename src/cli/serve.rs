@@ -1,0 +1,200 @@
+//! `ecoroute serve`: the HTTP service. Every flag can also come from the environment
+//! (`ECOROUTE_GRAPH`, `ECOROUTE_BIND`, ...). Without `--graph` or `--osm` it builds the
+//! small fixture extract in memory, so a fresh clone has something to route on.
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::Args as ClapArgs;
+
+use crate::api::{self, AppState, Limits};
+use crate::graph::RoadGraph;
+
+/// The extract served when neither `--graph` nor `--osm` is given.
+pub const FIXTURE_OSM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/osm/town.osm");
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogFormat {
+    /// One JSON object per line (for log collectors).
+    Json,
+    /// Human-readable lines.
+    Text,
+}
+
+#[derive(Debug, ClapArgs)]
+pub struct Args {
+    /// A graph file written by `ecoroute build`.
+    #[arg(long, env = "ECOROUTE_GRAPH", conflicts_with = "osm")]
+    pub graph: Option<PathBuf>,
+    /// An OSM extract (.osm.pbf or .osm) to build the graph from at start.
+    #[arg(long, env = "ECOROUTE_OSM")]
+    pub osm: Option<PathBuf>,
+    /// Address to listen on. Port 0 picks a free port (printed in the log).
+    #[arg(long, env = "ECOROUTE_BIND", default_value = "127.0.0.1:8080")]
+    pub bind: SocketAddr,
+    /// Requests worked on at once; more are answered 503 with Retry-After.
+    #[arg(long, env = "ECOROUTE_MAX_IN_FLIGHT", default_value_t = Limits::default().max_in_flight)]
+    pub max_in_flight: usize,
+    /// Deadline of one request in milliseconds (504 past it).
+    #[arg(long, env = "ECOROUTE_REQUEST_TIMEOUT_MS", default_value_t = Limits::default().request_timeout_ms)]
+    pub request_timeout_ms: u64,
+    /// Largest request body in bytes (413 above).
+    #[arg(long, env = "ECOROUTE_MAX_BODY_BYTES", default_value_t = Limits::default().max_body_bytes)]
+    pub max_body_bytes: usize,
+    /// Most via points on one route.
+    #[arg(long, env = "ECOROUTE_MAX_VIAS", default_value_t = Limits::default().max_vias)]
+    pub max_vias: usize,
+    /// Most alternatives one request may ask for.
+    #[arg(long, env = "ECOROUTE_MAX_ALTERNATIVES", default_value_t = Limits::default().max_alternatives)]
+    pub max_alternatives: usize,
+    /// Most cells (sources × destinations) of one matrix or table.
+    #[arg(long, env = "ECOROUTE_MAX_MATRIX_CELLS", default_value_t = Limits::default().max_matrix_cells)]
+    pub max_matrix_cells: usize,
+    /// Most coordinates in one matrix or table request.
+    #[arg(long, env = "ECOROUTE_MAX_MATRIX_LOCATIONS", default_value_t = Limits::default().max_matrix_locations)]
+    pub max_matrix_locations: usize,
+    /// Most samples of one cycle trace.
+    #[arg(long, env = "ECOROUTE_MAX_CYCLE_SAMPLES", default_value_t = Limits::default().max_cycle_samples)]
+    pub max_cycle_samples: usize,
+    /// Snapping radius when a request gives none, metres.
+    #[arg(long, env = "ECOROUTE_SNAP_RADIUS_M", default_value_t = Limits::default().default_snap_radius_m)]
+    pub snap_radius_m: f64,
+    /// Largest snapping radius a request may ask for, metres.
+    #[arg(long, env = "ECOROUTE_MAX_SNAP_RADIUS_M", default_value_t = Limits::default().max_snap_radius_m)]
+    pub max_snap_radius_m: f64,
+    /// Most features in one /v1/map/features answer.
+    #[arg(long, env = "ECOROUTE_MAX_FEATURES", default_value_t = Limits::default().max_features)]
+    pub max_features: usize,
+    /// Log format.
+    #[arg(long, env = "ECOROUTE_LOG_FORMAT", value_enum, default_value_t = LogFormat::Json)]
+    pub log_format: LogFormat,
+    /// Log filter (tracing-subscriber EnvFilter syntax); RUST_LOG works too.
+    #[arg(long, env = "ECOROUTE_LOG", default_value = "info")]
+    pub log: String,
+}
+
+impl Args {
+    pub fn limits(&self) -> anyhow::Result<Limits> {
+        if !(self.snap_radius_m.is_finite() && self.snap_radius_m > 0.0) {
+            bail!(
+                "--snap-radius-m must be a positive number, got {}",
+                self.snap_radius_m
+            );
+        }
+        if !(self.max_snap_radius_m.is_finite() && self.max_snap_radius_m >= self.snap_radius_m) {
+            bail!(
+                "--max-snap-radius-m must be at least --snap-radius-m ({}), got {}",
+                self.snap_radius_m,
+                self.max_snap_radius_m
+            );
+        }
+        if self.max_in_flight == 0 {
+            bail!("--max-in-flight must be at least 1");
+        }
+        if self.request_timeout_ms == 0 {
+            bail!("--request-timeout-ms must be at least 1");
+        }
+        Ok(Limits {
+            max_body_bytes: self.max_body_bytes,
+            max_in_flight: self.max_in_flight,
+            retry_after_s: Limits::default().retry_after_s,
+            request_timeout_ms: self.request_timeout_ms,
+            max_vias: self.max_vias,
+            max_alternatives: self.max_alternatives,
+            max_matrix_cells: self.max_matrix_cells,
+            max_matrix_locations: self.max_matrix_locations,
+            max_cycle_samples: self.max_cycle_samples,
+            default_snap_radius_m: self.snap_radius_m,
+            max_snap_radius_m: self.max_snap_radius_m,
+            max_features: self.max_features,
+        })
+    }
+}
+
+fn init_logging(format: LogFormat, filter: &str) -> anyhow::Result<()> {
+    use tracing_subscriber::EnvFilter;
+    let filter = match std::env::var("RUST_LOG") {
+        Ok(from_env) if !from_env.is_empty() => EnvFilter::try_new(from_env),
+        _ => EnvFilter::try_new(filter),
+    }
+    .context("invalid log filter")?;
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    let result = match format {
+        LogFormat::Json => builder
+            .json()
+            .with_current_span(true)
+            .with_span_list(false)
+            .try_init(),
+        LogFormat::Text => builder.try_init(),
+    };
+    // A subscriber already installed (embedding, tests) is fine: it keeps logging.
+    let _ = result;
+    Ok(())
+}
+
+/// Loads the graph the flags name: a graph file, an extract, or the fixture extract.
+pub fn load_graph(args: &Args) -> anyhow::Result<(RoadGraph, String)> {
+    if let Some(path) = &args.graph {
+        let graph = RoadGraph::load(path)
+            .with_context(|| format!("cannot load the graph file {}", path.display()))?;
+        return Ok((graph, path.display().to_string()));
+    }
+    let path = match &args.osm {
+        Some(path) => path.clone(),
+        None => {
+            let fixture = PathBuf::from(FIXTURE_OSM);
+            if fixture.exists() {
+                fixture
+            } else {
+                PathBuf::from("fixtures/osm/town.osm")
+            }
+        }
+    };
+    let graph = build_from_extract(&path)?;
+    Ok((graph, path.display().to_string()))
+}
+
+fn build_from_extract(path: &Path) -> anyhow::Result<RoadGraph> {
+    let options = crate::graph::build::BuildOptions::default();
+    let (graph, _summary) =
+        crate::graph::build::build_from_file(path, &options, &mut crate::graph::build::NoProgress)
+            .with_context(|| format!("cannot build a graph from {}", path.display()))?;
+    Ok(graph)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    init_logging(args.log_format, &args.log)?;
+    let limits = args.limits()?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .thread_name("ecoroute-http")
+        .build()
+        .context("cannot start the async runtime")?;
+    let started = Instant::now();
+    let (graph, source) = load_graph(&args)?;
+    tracing::info!(
+        source = %source,
+        nodes = graph.num_nodes(),
+        edges = graph.num_edges(),
+        load_s = started.elapsed().as_secs_f64(),
+        "graph loaded"
+    );
+    let state = AppState::new(Arc::new(graph), limits, source);
+    runtime.block_on(async move {
+        let listener = tokio::net::TcpListener::bind(args.bind)
+            .await
+            .with_context(|| format!("cannot listen on {}", args.bind))?;
+        let addr = listener.local_addr().context("listener has no address")?;
+        tracing::info!(%addr, "listening");
+        api::server::serve_until(listener, api::app(state), api::server::termination_signal())
+            .await
+            .context("the server failed")?;
+        tracing::info!("stopped");
+        Ok(())
+    })
+}
