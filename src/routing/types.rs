@@ -1,0 +1,305 @@
+//! The public request and response types of routing. Coordinates are `[lon, lat]`
+//! degrees (GeoJSON order) everywhere; positions along a route are metres from its start.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::graph::StopControl;
+use crate::powertrain::Vehicle;
+use crate::synth::Driver;
+
+/// The most alternatives a request may ask for (besides the best route).
+pub const MAX_ALTERNATIVES: usize = 5;
+/// The most via points between origin and destination.
+pub const MAX_VIAS: usize = 25;
+/// The most cells (sources × destinations) of one matrix request.
+pub const MAX_MATRIX_CELLS: usize = 10_000;
+/// Default snapping radius when a client gives none.
+pub const DEFAULT_SNAP_RADIUS_M: f64 = 100.0;
+
+/// What "best" means when ranking routes.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Objective {
+    /// Least DC battery energy (or, for a combustion car, least fuel energy).
+    #[default]
+    Energy,
+    Time,
+    Distance,
+    /// Money: energy (price per kWh of AC, wall energy, for a battery car; per litre of
+    /// fuel for a combustion car) plus time valued per hour.
+    Cost {
+        price_per_kwh: f64,
+        price_per_litre: f64,
+        value_of_time_per_hour: f64,
+    },
+}
+
+/// How traffic signals along a route are treated (they are the only stop controls whose
+/// outcome is unknown in advance).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SignalPolicy {
+    /// Every signal is red: stop at each.
+    Worst,
+    /// Every signal is green: pass at the cruise speed.
+    Best,
+    /// Each signal stops the car with probability `stop_probability`; time and energy
+    /// are the expected values `p·stopped + (1 − p)·not stopped`, computed
+    /// deterministically (see the README's Routing section).
+    Expected { stop_probability: f64 },
+}
+
+impl Default for SignalPolicy {
+    fn default() -> Self {
+        SignalPolicy::Expected {
+            stop_probability: 0.5,
+        }
+    }
+}
+
+/// Optional, costlier parts of a response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Include {
+    /// Route geometry (`[lon, lat]` per point).
+    pub geometry: bool,
+    /// Per-geometry-segment distance, duration and speed in each leg (OSRM annotations).
+    pub annotations: bool,
+    /// Corners and stops with their positions.
+    pub events: bool,
+    /// Speed-profile samples `(t, s, v)` of the synthesized drive.
+    pub speed_profile: bool,
+    /// Energy breakdown by cause.
+    pub breakdown: bool,
+}
+
+impl Default for Include {
+    fn default() -> Self {
+        Self {
+            geometry: true,
+            annotations: false,
+            events: true,
+            speed_profile: false,
+            breakdown: true,
+        }
+    }
+}
+
+/// A routing request: waypoints are origin, vias..., destination, each `[lon, lat]`.
+#[derive(Debug, Clone)]
+pub struct RouteRequest {
+    pub waypoints: Vec<[f64; 2]>,
+    pub vehicle: Vehicle,
+    pub driver: Driver,
+    pub objective: Objective,
+    /// Alternatives wanted besides the best route, at most [`MAX_ALTERNATIVES`].
+    pub alternatives: usize,
+    pub signals: SignalPolicy,
+    /// State of charge at departure in [0, 1]; `None` uses the vehicle's default.
+    pub departure_soc: Option<f64>,
+    pub snap_radius_m: f64,
+    pub include: Include,
+}
+
+impl RouteRequest {
+    /// A request with the defaults: energy objective, no alternatives, expected signals.
+    pub fn new(waypoints: Vec<[f64; 2]>, vehicle: Vehicle, driver: Driver) -> Self {
+        Self {
+            waypoints,
+            vehicle,
+            driver,
+            objective: Objective::default(),
+            alternatives: 0,
+            signals: SignalPolicy::default(),
+            departure_soc: None,
+            snap_radius_m: DEFAULT_SNAP_RADIUS_M,
+            include: Include::default(),
+        }
+    }
+}
+
+/// Where an input coordinate landed on the road network.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SnappedWaypoint {
+    /// The coordinate as given.
+    pub input_lonlat: [f64; 2],
+    /// The nearest point on a drivable edge.
+    pub location_lonlat: [f64; 2],
+    /// Distance from the input to `location_lonlat`.
+    pub distance_m: f64,
+    /// The directed edge snapped to and the position along it.
+    pub edge: u32,
+    pub offset_m: f64,
+}
+
+/// How a candidate was found. A route found by several searches lists each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CandidateKind {
+    /// Least free-flow time.
+    Fastest,
+    /// Least distance.
+    Shortest,
+    /// Least precomputed edge energy (straight road, corner and stop look-up table).
+    Energy,
+    /// Least precomputed money cost (objective `cost`).
+    Cost,
+    /// A via-node alternative on the objective's weights.
+    Alternative,
+}
+
+/// Fuel burnt by a combustion car.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FuelUse {
+    pub litres: f64,
+    pub co2_kg: f64,
+}
+
+/// Savings of a route against the fastest candidate (positive: this route uses less).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Savings {
+    pub energy_wh: f64,
+    /// Negative when this route is slower than the fastest.
+    pub duration_s: f64,
+    /// `energy_wh` as a percentage of the fastest route's energy.
+    pub energy_percent: f64,
+}
+
+/// One geometry segment of a leg (between consecutive geometry points).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SegmentAnnotation {
+    pub distance_m: f64,
+    pub duration_s: f64,
+    pub speed_mps: f64,
+}
+
+/// The part of a route between two consecutive waypoints.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Leg {
+    pub distance_m: f64,
+    pub duration_s: f64,
+    pub energy_wh: f64,
+    /// One per geometry segment of the leg, when [`Include::annotations`] is set.
+    pub annotations: Vec<SegmentAnnotation>,
+}
+
+/// Where a corner comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CornerSource {
+    /// A turn between two edges at an intersection.
+    Intersection,
+    /// A curve along one edge.
+    Curve,
+}
+
+/// A corner the drive slows for (or at least feels), as synthesized.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RouteCorner {
+    pub at_m: f64,
+    pub lonlat: [f64; 2],
+    /// Signed heading change: positive turns left (counter-clockwise), negative right.
+    pub angle_deg: f64,
+    pub radius_m: f64,
+    /// Speed through the corner's arc.
+    pub speed_mps: f64,
+    pub source: CornerSource,
+}
+
+/// Why the drive stops (or may stop) at a point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopKind {
+    /// A stop control facing the direction of travel.
+    Control(StopControl),
+    /// A via waypoint: the drive stops there.
+    Waypoint,
+}
+
+/// A stop along the route.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RouteStop {
+    pub at_m: f64,
+    pub lonlat: [f64; 2],
+    pub kind: StopKind,
+    /// Probability the drive stops here: 1 for stop signs and vias, the policy's for
+    /// signals (0 under `best`, 1 under `worst`).
+    pub stop_probability: f64,
+}
+
+/// One sample of the synthesized speed profile.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ProfileSample {
+    pub t_s: f64,
+    pub s_m: f64,
+    pub v_mps: f64,
+}
+
+/// A candidate route, driven in simulation and scored.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScoredRoute {
+    /// The searches that found this path (deduplicated).
+    pub kinds: Vec<CandidateKind>,
+    pub distance_m: f64,
+    pub duration_s: f64,
+    /// DC energy at the battery terminals (for a combustion car: the fuel's energy).
+    pub energy_wh: f64,
+    /// Wall (AC) energy: DC over the charger efficiency. Zero for a combustion car.
+    pub ac_energy_wh: f64,
+    pub wh_per_km: f64,
+    /// For combustion cars only.
+    pub fuel: Option<FuelUse>,
+    /// State of charge at arrival, for battery cars.
+    pub arrival_soc: Option<f64>,
+    /// DC energy by cause (Wh), when [`Include::breakdown`] is set.
+    pub breakdown: BTreeMap<String, f64>,
+    /// Expected number of stops (signals count with their stop probability).
+    pub stops_count: f64,
+    pub corners_count: usize,
+    /// Time and energy the corners add against the same drive without them.
+    pub corner_time_s: f64,
+    pub corner_energy_wh: f64,
+    /// Against the fastest candidate (all zero for the fastest itself).
+    pub savings_vs_fastest: Savings,
+    /// The objective's value for this route (Wh, s, m, or money).
+    pub objective_cost: f64,
+    /// `[lon, lat]` points, first at the origin's snapped location, last at the destination's.
+    pub geometry: Vec<[f64; 2]>,
+    pub legs: Vec<Leg>,
+    pub corners: Vec<RouteCorner>,
+    pub stops: Vec<RouteStop>,
+    pub speed_profile: Vec<ProfileSample>,
+}
+
+/// The answer to a [`RouteRequest`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RouteResponse {
+    /// Best first, by the request's objective.
+    pub routes: Vec<ScoredRoute>,
+    pub waypoints: Vec<SnappedWaypoint>,
+}
+
+/// Sources × destinations, all `[lon, lat]`.
+#[derive(Debug, Clone)]
+pub struct MatrixRequest {
+    pub sources: Vec<[f64; 2]>,
+    pub destinations: Vec<[f64; 2]>,
+    pub vehicle: Vehicle,
+    pub driver: Driver,
+    pub snap_radius_m: f64,
+}
+
+/// `durations_s[i][j]` from source `i` to destination `j` along the time-fastest path;
+/// `None` where unreachable. `distances_m` is that path's length; `energies_wh` is the sum
+/// of the precomputed edge energy weights (straight road plus corner and stop look-up
+/// penalties, signals at the expected policy) along that same fastest path — not a full
+/// synthesis, which would be too slow for a matrix.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MatrixResponse {
+    pub durations_s: Vec<Vec<Option<f64>>>,
+    pub distances_m: Vec<Vec<Option<f64>>>,
+    pub energies_wh: Vec<Vec<Option<f64>>>,
+    pub sources: Vec<SnappedWaypoint>,
+    pub destinations: Vec<SnappedWaypoint>,
+}
