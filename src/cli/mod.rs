@@ -3,6 +3,9 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
+pub mod build;
+pub mod inspect;
+
 use clap::{Parser, Subcommand};
 
 pub mod calibrate;
@@ -27,6 +30,10 @@ pub enum Command {
     Cycle(cycle::CycleArgs),
     /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
     Calibrate(calibrate::CalibrateArgs),
+    /// Build a road graph file from an OSM extract
+    Build(build::Args),
+    /// Export curves or stops of a graph file as GeoJSON
+    Inspect(inspect::Args),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -35,5 +42,7 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Cycle(args) => cycle::run(args),
         Command::Calibrate(args) => calibrate::run(args),
+        Command::Build(args) => build::run(args),
+        Command::Inspect(args) => inspect::run(args),
     }
 }
