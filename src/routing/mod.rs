@@ -1,18 +1,24 @@
 //! Routing: candidate paths on the road graph, a synthesized drive along each, energy
 //! scoring and ranking.
 //!
-//! The flow of one request: snap the waypoints, find candidates on precomputed edge
-//! weights (time-fastest, distance-shortest, energy-aware and via-node alternatives) with
-//! an edge-based bidirectional Dijkstra that honours one-ways, turn restrictions and
-//! U-turn penalties, then drive each candidate in simulation (synth) and score it with the
-//! powertrain, and rank by the objective.
+//! The flow of one request ([`RouteEngine::route`]): snap the waypoints; find candidates
+//! with an edge-based bidirectional Dijkstra that honours one-ways, turn restrictions and
+//! U-turn penalties ([`search`]) on precomputed weights ([`weights`]): time-fastest,
+//! distance-shortest, energy-aware (and money, for the `cost` objective), plus via-edge
+//! alternatives; drive each candidate in simulation and score it with the powertrain
+//! ([`score`]); rank by the objective, keep the alternatives that differ enough, and
+//! report each route's savings against the fastest.
 
+pub mod engine;
 pub mod error;
+pub mod score;
 pub mod search;
-// pub mod types;
+pub mod types;
+pub mod weights;
 
+pub use engine::RouteEngine;
 pub use error::RoutingError;
-// pub use types::*;
+pub use types::*;
 
 #[cfg(test)]
 pub(crate) mod testgraph;

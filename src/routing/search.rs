@@ -626,6 +626,106 @@ pub fn alternative_candidates<W: Weighting>(
     accepted
 }
 
+/// One-to-many on the edge graph: for each target set, the least-cost path from any
+/// source endpoint to any endpoint of the set (`None` where unreachable). A plain forward
+/// Dijkstra that stops once every reachable target's best is below the queue's minimum.
+pub fn one_to_many<W: Weighting>(
+    graph: &RoadGraph,
+    weighting: &W,
+    space: &mut SearchSpace,
+    sources: &[Endpoint],
+    targets: &[Vec<Endpoint>],
+) -> Vec<Option<EdgePath>> {
+    let side = &mut space.forward;
+    side.reset();
+    // best[t] = (cost, edge arrived on before the target edge or NO_EDGE, target endpoint).
+    let mut best: Vec<(f64, u32, Endpoint, f64)> = targets
+        .iter()
+        .map(|_| {
+            (
+                f64::INFINITY,
+                NO_EDGE,
+                Endpoint {
+                    edge: NO_EDGE,
+                    fraction: 0.0,
+                },
+                0.0,
+            )
+        })
+        .collect();
+    // Which targets begin at each node: the node is the tail of their edge.
+    let mut by_tail: std::collections::HashMap<u32, Vec<(usize, Endpoint)>> =
+        std::collections::HashMap::new();
+    for (ti, set) in targets.iter().enumerate() {
+        for &t in set {
+            by_tail
+                .entry(graph.edge_tail[t.edge as usize])
+                .or_default()
+                .push((ti, t));
+        }
+    }
+    for s in sources {
+        let w = weighting.edge_cost(s.edge);
+        side.relax(s.edge, (1.0 - s.fraction).max(0.0) * w, NO_EDGE);
+        for (ti, set) in targets.iter().enumerate() {
+            for t in set {
+                if t.edge == s.edge && t.fraction >= s.fraction {
+                    let cost = (t.fraction - s.fraction) * w;
+                    if cost < best[ti].0 {
+                        best[ti] = (cost, NO_EDGE, *t, s.fraction);
+                    }
+                }
+            }
+        }
+    }
+    while let Some((e, d)) = side.pop() {
+        let worst = best.iter().map(|b| b.0).fold(0.0f64, f64::max);
+        if d >= worst {
+            break;
+        }
+        let head = graph.edge_head[e as usize];
+        if let Some(list) = by_tail.get(&head) {
+            for &(ti, t) in list {
+                if let Some(tc) = turn(graph, weighting, e, t.edge) {
+                    let cost = d + tc + t.fraction * weighting.edge_cost(t.edge);
+                    if cost < best[ti].0 {
+                        best[ti] = (cost, e, t, 0.0);
+                    }
+                }
+            }
+        }
+        for f in graph.out_edges(head) {
+            let Some(tc) = turn(graph, weighting, e, f) else {
+                continue;
+            };
+            side.relax(f, d + tc + weighting.edge_cost(f), e);
+        }
+    }
+    best.into_iter()
+        .map(|(cost, pred, t, same_from)| {
+            if !cost.is_finite() {
+                return None;
+            }
+            if pred == NO_EDGE {
+                return Some(EdgePath {
+                    edges: vec![t.edge],
+                    start_fraction: same_from,
+                    end_fraction: t.fraction,
+                    cost,
+                });
+            }
+            let mut edges = forward_chain(side, pred);
+            edges.push(t.edge);
+            Some(EdgePath {
+                start_fraction: start_fraction_of(sources, edges[0]),
+                edges,
+                end_fraction: t.fraction,
+                cost,
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -932,5 +1032,36 @@ mod tests {
             }],
         );
         assert!(p.is_none());
+    }
+
+    #[test]
+    fn one_to_many_matches_the_bidirectional_search() {
+        let g = grid(5);
+        let w = LengthWeights {
+            graph: &g,
+            uturn_m: 50.0,
+        };
+        let mut space = SearchSpace::new(g.num_edges());
+        let sources = [Endpoint {
+            edge: edge(&g, 6, 7),
+            fraction: 0.4,
+        }];
+        let targets: Vec<Vec<Endpoint>> = (0..g.num_edges() as u32)
+            .step_by(3)
+            .map(|e| {
+                vec![Endpoint {
+                    edge: e,
+                    fraction: 0.5,
+                }]
+            })
+            .collect();
+        let many = one_to_many(&g, &w, &mut space, &sources, &targets);
+        for (set, got) in targets.iter().zip(many) {
+            let want = shortest_path(&g, &w, &mut space, &sources, set).unwrap();
+            let got = got.unwrap();
+            assert!((want.cost - got.cost).abs() < 1e-6, "{want:?} {got:?}");
+            assert!((got.cost_under(&w) - got.cost).abs() < 1e-6);
+            assert_eq!(got.edges[0], sources[0].edge);
+        }
     }
 }

@@ -1,0 +1,770 @@
+//! [`RouteEngine`]: snapping, candidate search, scoring and ranking on one road graph.
+
+use std::collections::{HashMap, HashSet};
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
+
+use crate::geometry::geodesy::haversine_m;
+use crate::geometry::snap::{SnapError, SnapIndex};
+use crate::graph::{NO_EDGE, RoadGraph, edge_flags};
+use crate::powertrain::{EnergyAccumulator, Powertrain, Vehicle};
+use crate::synth::Driver;
+
+use super::error::RoutingError;
+use super::score::{ScoreContext, score_route};
+use super::search::{
+    AlternativeCriteria, EdgePath, Endpoint, SearchSpace, Weighting, alternative_candidates,
+    one_to_many, shortest_path,
+};
+use super::types::{
+    CandidateKind, MAX_ALTERNATIVES, MAX_MATRIX_CELLS, MAX_VIAS, MatrixRequest, MatrixResponse,
+    Objective, RouteRequest, RouteResponse, Savings, ScoredRoute, SignalPolicy, SnappedWaypoint,
+};
+use super::weights::{
+    DistanceWeighting, EnergyProfile, ProfileCost, ProfileWeighting, TimeWeighting, TurnTable,
+};
+
+/// Radius of [`RouteEngine::nearest`].
+pub const NEAREST_RADIUS_M: f64 = 1000.0;
+/// Two waypoints whose snapped locations are closer than this are the same place.
+const SAME_PLACE_M: f64 = 1.0;
+/// Profiles kept per engine (one per vehicle and driver asked for).
+const MAX_CACHED_PROFILES: usize = 32;
+/// How many nearest roads snapping looks at, so a ferry line nearest to a point does not
+/// hide the road beside it.
+const SNAP_ROADS: usize = 4;
+
+/// Routes, matrices and nearest-road queries on one graph. Shareable across threads.
+pub struct RouteEngine {
+    graph: Arc<RoadGraph>,
+    snap: SnapIndex,
+    turns: TurnTable,
+    profiles: Mutex<HashMap<String, Arc<EnergyProfile>>>,
+    spaces: Mutex<Vec<SearchSpace>>,
+}
+
+impl std::fmt::Debug for RouteEngine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RouteEngine")
+            .field("nodes", &self.graph.num_nodes())
+            .field("edges", &self.graph.num_edges())
+            .field("turns", &self.turns.len())
+            .finish()
+    }
+}
+
+fn check_graph(g: &RoadGraph) -> Result<(), String> {
+    let n = g.num_nodes();
+    let m = g.num_edges();
+    if n == 0 || m == 0 {
+        return Err(format!("{n} nodes and {m} edges: nothing to route on"));
+    }
+    let per_edge = [
+        ("edge_tail", g.edge_tail.len()),
+        ("edge_length_m", g.edge_length_m.len()),
+        ("edge_speed_kmh", g.edge_speed_kmh.len()),
+        ("edge_duration_s", g.edge_duration_s.len()),
+        ("edge_flags", g.edge_flags.len()),
+        ("edge_end_control", g.edge_end_control.len()),
+        ("edge_reverse", g.edge_reverse.len()),
+        ("in_edges", g.in_edges.len()),
+    ];
+    for (name, len) in per_edge {
+        if len != m {
+            return Err(format!("{name} has {len} entries for {m} edges"));
+        }
+    }
+    for (name, len, want) in [
+        ("first_out", g.first_out.len(), n + 1),
+        ("first_in", g.first_in.len(), n + 1),
+        ("edge_shape_start", g.edge_shape_start.len(), m + 1),
+        ("edge_curve_start", g.edge_curve_start.len(), m + 1),
+    ] {
+        if len != want {
+            return Err(format!("{name} has {len} entries, {want} expected"));
+        }
+    }
+    if g.edge_head
+        .iter()
+        .chain(&g.edge_tail)
+        .any(|&x| x as usize >= n)
+    {
+        return Err("an edge ends at a node that does not exist".into());
+    }
+    for e in 0..m {
+        if g.edge_shape_start[e + 1] < g.edge_shape_start[e] + 2 {
+            return Err(format!("edge {e} has fewer than two shape points"));
+        }
+    }
+    Ok(())
+}
+
+fn invalid(field: &'static str, reason: impl Into<String>) -> RoutingError {
+    RoutingError::InvalidParameter {
+        field,
+        reason: reason.into(),
+    }
+}
+
+fn check_coordinate(index: usize, [lon, lat]: [f64; 2]) -> Result<(), RoutingError> {
+    let reason = if !lon.is_finite() || !lat.is_finite() {
+        Some("not a finite number")
+    } else if !(-180.0..=180.0).contains(&lon) {
+        Some("longitude outside [-180, 180]")
+    } else if !(-90.0..=90.0).contains(&lat) {
+        Some("latitude outside [-90, 90]")
+    } else {
+        None
+    };
+    match reason {
+        Some(reason) => Err(RoutingError::InvalidCoordinate {
+            index,
+            lon,
+            lat,
+            reason,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// A snapped waypoint with the endpoints the search starts or ends at (both directions
+/// of a two-way road).
+struct Snapped {
+    waypoint: SnappedWaypoint,
+    endpoints: Vec<Endpoint>,
+}
+
+/// One candidate: a path per leg and the searches that found it.
+struct Candidate {
+    legs: Vec<EdgePath>,
+    kinds: Vec<CandidateKind>,
+}
+
+impl Candidate {
+    fn edges(&self) -> Vec<u32> {
+        self.legs
+            .iter()
+            .flat_map(|p| p.edges.iter().copied())
+            .collect()
+    }
+}
+
+/// Length of `a` driven on edges that `b` also drives.
+fn shared_length_m(graph: &RoadGraph, a: &[EdgePath], b: &HashSet<u32>) -> f64 {
+    a.iter()
+        .flat_map(|p| p.driven_fractions())
+        .filter(|(e, _, _)| b.contains(e))
+        .map(|(e, from, to)| f64::from(graph.edge_length_m[e as usize]) * (to - from))
+        .sum()
+}
+
+fn path_length_m(graph: &RoadGraph, legs: &[EdgePath]) -> f64 {
+    legs.iter().map(|p| p.length_m(graph)).sum()
+}
+
+impl RouteEngine {
+    /// Prepares routing on `graph`: checks it, builds the snapping index and the turn
+    /// table (angles and radii of every turn).
+    pub fn new(graph: Arc<RoadGraph>) -> Result<Self, RoutingError> {
+        check_graph(&graph).map_err(|reason| RoutingError::InvalidGraph { reason })?;
+        let snap = SnapIndex::new(&graph);
+        let turns = TurnTable::new(&graph);
+        Ok(Self {
+            graph,
+            snap,
+            turns,
+            profiles: Mutex::new(HashMap::new()),
+            spaces: Mutex::new(Vec::new()),
+        })
+    }
+
+    pub fn graph(&self) -> &Arc<RoadGraph> {
+        &self.graph
+    }
+
+    pub fn snap_index(&self) -> &SnapIndex {
+        &self.snap
+    }
+
+    pub fn turn_table(&self) -> &TurnTable {
+        &self.turns
+    }
+
+    /// The energy weights of a vehicle and driver, built on first use and cached.
+    pub fn profile(
+        &self,
+        vehicle: &Vehicle,
+        driver: &Driver,
+    ) -> Result<Arc<EnergyProfile>, RoutingError> {
+        let key = serde_json::to_string(&(vehicle, driver))
+            .map_err(|e| invalid("vehicle", e.to_string()))?;
+        if let Some(p) = self.lock_profiles().get(&key) {
+            return Ok(Arc::clone(p));
+        }
+        let profile = Arc::new(EnergyProfile::build(
+            &self.graph,
+            &self.turns,
+            vehicle,
+            driver,
+        )?);
+        let mut cache = self.lock_profiles();
+        if cache.len() >= MAX_CACHED_PROFILES {
+            cache.clear();
+        }
+        cache.insert(key, Arc::clone(&profile));
+        Ok(profile)
+    }
+
+    fn lock_profiles(&self) -> std::sync::MutexGuard<'_, HashMap<String, Arc<EnergyProfile>>> {
+        // A panic elsewhere while holding the lock leaves a usable map.
+        self.profiles
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    fn with_space<T>(&self, f: impl FnOnce(&mut SearchSpace) -> T) -> T {
+        let taken = self
+            .spaces
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .pop();
+        let mut space = taken.unwrap_or_else(|| SearchSpace::new(self.graph.num_edges()));
+        let out = f(&mut space);
+        self.spaces
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .push(space);
+        out
+    }
+
+    /// Snaps `lonlat` to the nearest drivable (non-ferry) road within `radius_m`.
+    fn snap_one(
+        &self,
+        index: usize,
+        lonlat: [f64; 2],
+        radius_m: f64,
+    ) -> Result<Snapped, RoutingError> {
+        check_coordinate(index, lonlat)?;
+        let g = &*self.graph;
+        let snaps = self
+            .snap
+            .snap_candidates(g, lonlat[1], lonlat[0], radius_m, SNAP_ROADS)
+            .map_err(|e| match e {
+                SnapError::NothingWithin { .. } => RoutingError::NoSegment {
+                    index,
+                    max_distance_m: radius_m,
+                },
+                SnapError::InvalidCoordinate { .. } => RoutingError::InvalidCoordinate {
+                    index,
+                    lon: lonlat[0],
+                    lat: lonlat[1],
+                    reason: "outside the valid range",
+                },
+                SnapError::InvalidMaxDistance(d) => {
+                    invalid("snap_radius_m", format!("{d} is not a positive distance"))
+                }
+            })?;
+        let road: Vec<_> = snaps
+            .iter()
+            .filter(|s| !g.has_flag(s.edge, edge_flags::FERRY))
+            .collect();
+        let Some(first) = road.first() else {
+            return Err(RoutingError::NoSegment {
+                index,
+                max_distance_m: radius_m,
+            });
+        };
+        let twin = g.edge_reverse[first.edge as usize];
+        let mut endpoints = Vec::with_capacity(2);
+        for s in &road {
+            if s.edge == first.edge || (twin != NO_EDGE && s.edge == twin) {
+                let len = f64::from(g.edge_length_m[s.edge as usize]);
+                let fraction = if len > 0.0 {
+                    (s.offset_m / len).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                if !endpoints.iter().any(|p: &Endpoint| p.edge == s.edge) {
+                    endpoints.push(Endpoint {
+                        edge: s.edge,
+                        fraction,
+                    });
+                }
+            }
+        }
+        Ok(Snapped {
+            waypoint: SnappedWaypoint {
+                input_lonlat: lonlat,
+                location_lonlat: first.point_lonlat,
+                distance_m: first.distance_m,
+                edge: first.edge,
+                offset_m: first.offset_m,
+            },
+            endpoints,
+        })
+    }
+
+    /// Up to `k` nearest roads to a point (one entry per road, nearest first), within
+    /// [`NEAREST_RADIUS_M`].
+    pub fn nearest(
+        &self,
+        lon: f64,
+        lat: f64,
+        k: usize,
+    ) -> Result<Vec<SnappedWaypoint>, RoutingError> {
+        check_coordinate(0, [lon, lat])?;
+        let g = &*self.graph;
+        let snaps = self
+            .snap
+            .snap_candidates(g, lat, lon, NEAREST_RADIUS_M, k.max(1))
+            .map_err(|_| RoutingError::NoSegment {
+                index: 0,
+                max_distance_m: NEAREST_RADIUS_M,
+            })?;
+        Ok(snaps
+            .into_iter()
+            .filter(|s| {
+                let twin = g.edge_reverse[s.edge as usize];
+                twin == NO_EDGE || s.edge < twin
+            })
+            .take(k.max(1))
+            .map(|s| SnappedWaypoint {
+                input_lonlat: [lon, lat],
+                location_lonlat: s.point_lonlat,
+                distance_m: s.distance_m,
+                edge: s.edge,
+                offset_m: s.offset_m,
+            })
+            .collect())
+    }
+
+    fn check_request(&self, req: &RouteRequest) -> Result<(), RoutingError> {
+        if req.waypoints.len() < 2 {
+            return Err(RoutingError::TooFewWaypoints {
+                got: req.waypoints.len(),
+            });
+        }
+        if req.waypoints.len() - 2 > MAX_VIAS {
+            return Err(RoutingError::TooManyVias {
+                requested: req.waypoints.len() - 2,
+                max: MAX_VIAS,
+            });
+        }
+        if req.alternatives > MAX_ALTERNATIVES {
+            return Err(RoutingError::TooManyAlternatives {
+                requested: req.alternatives,
+                max: MAX_ALTERNATIVES,
+            });
+        }
+        for (i, &w) in req.waypoints.iter().enumerate() {
+            check_coordinate(i, w)?;
+        }
+        if !(req.snap_radius_m.is_finite() && req.snap_radius_m > 0.0) {
+            return Err(invalid(
+                "snap_radius_m",
+                format!("{} is not a positive distance", req.snap_radius_m),
+            ));
+        }
+        if let Some(soc) = req.departure_soc
+            && !(soc.is_finite() && soc > 0.0 && soc <= 1.0)
+        {
+            return Err(invalid("departure_soc", format!("{soc} is not in (0, 1]")));
+        }
+        if let SignalPolicy::Expected { stop_probability } = req.signals
+            && !(stop_probability.is_finite() && (0.0..=1.0).contains(&stop_probability))
+        {
+            return Err(invalid(
+                "stop_probability",
+                format!("{stop_probability} is not in [0, 1]"),
+            ));
+        }
+        if let Objective::Cost {
+            price_per_kwh,
+            price_per_litre,
+            value_of_time_per_hour,
+        } = req.objective
+        {
+            for (field, v) in [
+                ("price_per_kwh", price_per_kwh),
+                ("price_per_litre", price_per_litre),
+                ("value_of_time_per_hour", value_of_time_per_hour),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(invalid(field, format!("{v} must be a non-negative number")));
+                }
+            }
+        }
+        req.vehicle
+            .validate()
+            .map_err(|e| invalid("vehicle", e.to_string()))?;
+        req.driver
+            .validate()
+            .map_err(|e| invalid("driver", e.to_string()))?;
+        Ok(())
+    }
+
+    fn snap_all(
+        &self,
+        points: &[[f64; 2]],
+        radius_m: f64,
+        offset: usize,
+    ) -> Result<Vec<Snapped>, RoutingError> {
+        points
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| self.snap_one(offset + i, p, radius_m))
+            .collect()
+    }
+
+    /// One best path per leg under `w`.
+    fn legs_under<W: Weighting>(
+        &self,
+        w: &W,
+        snapped: &[Snapped],
+        space: &mut SearchSpace,
+    ) -> Result<Vec<EdgePath>, RoutingError> {
+        snapped
+            .windows(2)
+            .enumerate()
+            .map(|(i, pair)| {
+                shortest_path(
+                    &self.graph,
+                    w,
+                    space,
+                    &pair[0].endpoints,
+                    &pair[1].endpoints,
+                )
+                .ok_or(RoutingError::Unreachable {
+                    from_index: i,
+                    to_index: i + 1,
+                })
+            })
+            .collect()
+    }
+
+    /// Money per Wh of source energy and per second, for the `cost` objective.
+    fn money_rates(vehicle: &Vehicle, objective: &Objective) -> Option<(f64, f64)> {
+        let Objective::Cost {
+            price_per_kwh,
+            price_per_litre,
+            value_of_time_per_hour,
+        } = *objective
+        else {
+            return None;
+        };
+        let per_wh = match &vehicle.powertrain {
+            // Paid at the wall: AC = DC / charger efficiency.
+            Powertrain::Electric(e) => price_per_kwh / 1000.0 / e.charger_efficiency,
+            Powertrain::Combustion(c) => price_per_litre / c.fuel_energy_wh_per_l,
+        };
+        Some((per_wh, value_of_time_per_hour / 3600.0))
+    }
+
+    fn objective_cost(objective: &Objective, r: &ScoredRoute) -> f64 {
+        match *objective {
+            Objective::Energy => r.energy_wh,
+            Objective::Time => r.duration_s,
+            Objective::Distance => r.distance_m,
+            Objective::Cost {
+                price_per_kwh,
+                price_per_litre,
+                value_of_time_per_hour,
+            } => {
+                let energy = match r.fuel {
+                    Some(f) => f.litres * price_per_litre,
+                    None => r.ac_energy_wh / 1000.0 * price_per_kwh,
+                };
+                energy + r.duration_s / 3600.0 * value_of_time_per_hour
+            }
+        }
+    }
+
+    /// Ranked routes for `req`: the best by its objective and up to `req.alternatives`
+    /// others, each synthesized and scored (see the README's Routing section).
+    pub fn route(&self, req: &RouteRequest) -> Result<RouteResponse, RoutingError> {
+        self.check_request(req)?;
+        let snapped = self.snap_all(&req.waypoints, req.snap_radius_m, 0)?;
+        for (i, pair) in snapped.windows(2).enumerate() {
+            let (a, b) = (&pair[0].waypoint, &pair[1].waypoint);
+            if haversine_m(a.location_lonlat, b.location_lonlat) < SAME_PLACE_M {
+                return Err(RoutingError::IdenticalWaypoints {
+                    from_index: i,
+                    to_index: i + 1,
+                });
+            }
+        }
+        let profile = self.profile(&req.vehicle, &req.driver)?;
+        let g = &*self.graph;
+        let time_w = TimeWeighting {
+            graph: g,
+            turns: &self.turns,
+        };
+        let dist_w = DistanceWeighting { graph: g };
+        let energy_w = ProfileWeighting {
+            graph: g,
+            turns: &self.turns,
+            profile: &profile,
+            policy: req.signals,
+            cost: ProfileCost::Energy,
+        };
+        let money = Self::money_rates(&req.vehicle, &req.objective);
+        let money_w = money.map(|(per_wh, per_s)| ProfileWeighting {
+            graph: g,
+            turns: &self.turns,
+            profile: &profile,
+            policy: req.signals,
+            cost: ProfileCost::Money { per_wh, per_s },
+        });
+
+        let mut found: Vec<(CandidateKind, Vec<EdgePath>)> = Vec::new();
+        self.with_space(|space| -> Result<(), RoutingError> {
+            found.push((
+                CandidateKind::Fastest,
+                self.legs_under(&time_w, &snapped, space)?,
+            ));
+            found.push((
+                CandidateKind::Shortest,
+                self.legs_under(&dist_w, &snapped, space)?,
+            ));
+            found.push((
+                CandidateKind::Energy,
+                self.legs_under(&energy_w, &snapped, space)?,
+            ));
+            if let Some(w) = &money_w {
+                found.push((CandidateKind::Cost, self.legs_under(w, &snapped, space)?));
+            }
+            // Via-edge alternatives on the objective's own weights (two waypoints only,
+            // as OSRM does).
+            if req.alternatives > 0 && snapped.len() == 2 {
+                let criteria = AlternativeCriteria::default();
+                // A few spares: scoring may rank some out or find them too similar.
+                let want = req.alternatives + 2;
+                let (s, t) = (&snapped[0].endpoints, &snapped[1].endpoints);
+                let alts = match (&req.objective, &money_w) {
+                    (Objective::Time, _) => {
+                        alternative_candidates(g, &time_w, space, s, t, want, &criteria)
+                    }
+                    (Objective::Distance, _) => {
+                        alternative_candidates(g, &dist_w, space, s, t, want, &criteria)
+                    }
+                    (Objective::Cost { .. }, Some(w)) => {
+                        alternative_candidates(g, w, space, s, t, want, &criteria)
+                    }
+                    _ => alternative_candidates(g, &energy_w, space, s, t, want, &criteria),
+                };
+                for p in alts.into_iter().skip(1) {
+                    found.push((CandidateKind::Alternative, vec![p]));
+                }
+            }
+            Ok(())
+        })?;
+
+        // Merge identical paths, keeping every kind that found them.
+        let mut candidates: Vec<Candidate> = Vec::new();
+        for (kind, legs) in found {
+            let edges: Vec<u32> = legs.iter().flat_map(|p| p.edges.iter().copied()).collect();
+            match candidates.iter_mut().find(|c| c.edges() == edges) {
+                Some(c) => {
+                    if !c.kinds.contains(&kind) {
+                        c.kinds.push(kind);
+                    }
+                }
+                None => candidates.push(Candidate {
+                    legs,
+                    kinds: vec![kind],
+                }),
+            }
+        }
+
+        let departure_soc = req.departure_soc.unwrap_or(match &req.vehicle.powertrain {
+            Powertrain::Electric(e) => e.battery.initial_soc,
+            Powertrain::Combustion(_) => 1.0,
+        });
+        let fresh = match &req.vehicle.powertrain {
+            Powertrain::Electric(_) => {
+                EnergyAccumulator::with_initial_soc(&req.vehicle, departure_soc)
+            }
+            Powertrain::Combustion(_) => EnergyAccumulator::new(&req.vehicle),
+        }
+        .map_err(|e| invalid("vehicle", e.to_string()))?;
+        let waypoints: Vec<SnappedWaypoint> = snapped.iter().map(|s| s.waypoint).collect();
+        let ctx = ScoreContext {
+            graph: g,
+            vehicle: &req.vehicle,
+            driver: &req.driver,
+            fresh: &fresh,
+            departure_soc,
+            policy: req.signals,
+            include: req.include,
+        };
+        let scored: Vec<ScoredRoute> = candidates
+            .par_iter()
+            .map(|c| {
+                let mut r = score_route(&ctx, &c.legs, &waypoints)?;
+                let mut kinds = c.kinds.clone();
+                kinds.sort();
+                r.kinds = kinds;
+                r.objective_cost = Self::objective_cost(&req.objective, &r);
+                Ok(r)
+            })
+            .collect::<Result<_, RoutingError>>()?;
+
+        let fastest = scored
+            .iter()
+            .zip(&candidates)
+            .find(|(_, c)| c.kinds.contains(&CandidateKind::Fastest))
+            .map(|(r, _)| (r.energy_wh, r.duration_s));
+
+        // Rank: objective, then time, distance and the edge sequence (deterministic).
+        let mut order: Vec<usize> = (0..scored.len()).collect();
+        let edges: Vec<Vec<u32>> = candidates.iter().map(Candidate::edges).collect();
+        order.sort_by(|&a, &b| {
+            let (ra, rb) = (&scored[a], &scored[b]);
+            ra.objective_cost
+                .total_cmp(&rb.objective_cost)
+                .then(ra.duration_s.total_cmp(&rb.duration_s))
+                .then(ra.distance_m.total_cmp(&rb.distance_m))
+                .then(edges[a].cmp(&edges[b]))
+        });
+        let criteria = AlternativeCriteria::default();
+        let best_cost = scored[order[0]].objective_cost;
+        let mut chosen: Vec<usize> = Vec::new();
+        let mut chosen_sets: Vec<HashSet<u32>> = Vec::new();
+        for &i in &order {
+            if chosen.len() > req.alternatives {
+                break;
+            }
+            if let Some(_best) = chosen.first() {
+                if best_cost > 0.0 && scored[i].objective_cost > criteria.max_stretch * best_cost {
+                    continue;
+                }
+                let len = path_length_m(g, &candidates[i].legs).max(1e-9);
+                let too_similar = chosen_sets.iter().any(|set| {
+                    shared_length_m(g, &candidates[i].legs, set) / len > criteria.max_sharing
+                });
+                if too_similar {
+                    continue;
+                }
+            }
+            chosen_sets.push(edges[i].iter().copied().collect());
+            chosen.push(i);
+        }
+        let mut scored: Vec<Option<ScoredRoute>> = scored.into_iter().map(Some).collect();
+        let routes = chosen
+            .into_iter()
+            .filter_map(|i| scored[i].take())
+            .map(|mut r| {
+                if let Some((energy, duration)) = fastest {
+                    let saved = energy - r.energy_wh;
+                    r.savings_vs_fastest = Savings {
+                        energy_wh: saved,
+                        duration_s: duration - r.duration_s,
+                        energy_percent: if energy.abs() > 1e-9 {
+                            100.0 * saved / energy
+                        } else {
+                            0.0
+                        },
+                    };
+                }
+                r
+            })
+            .collect();
+        Ok(RouteResponse { routes, waypoints })
+    }
+
+    /// Time, distance and energy from every source to every destination along the
+    /// time-fastest path (see [`MatrixResponse`]).
+    pub fn matrix(&self, req: &MatrixRequest) -> Result<MatrixResponse, RoutingError> {
+        let cells = req.sources.len().saturating_mul(req.destinations.len());
+        if cells > MAX_MATRIX_CELLS {
+            return Err(RoutingError::MatrixTooBig {
+                sources: req.sources.len(),
+                destinations: req.destinations.len(),
+                max_cells: MAX_MATRIX_CELLS,
+            });
+        }
+        if req.sources.is_empty() || req.destinations.is_empty() {
+            return Err(RoutingError::TooFewWaypoints { got: cells });
+        }
+        if !(req.snap_radius_m.is_finite() && req.snap_radius_m > 0.0) {
+            return Err(invalid(
+                "snap_radius_m",
+                format!("{} is not a positive distance", req.snap_radius_m),
+            ));
+        }
+        req.vehicle
+            .validate()
+            .map_err(|e| invalid("vehicle", e.to_string()))?;
+        req.driver
+            .validate()
+            .map_err(|e| invalid("driver", e.to_string()))?;
+        let sources = self.snap_all(&req.sources, req.snap_radius_m, 0)?;
+        let destinations =
+            self.snap_all(&req.destinations, req.snap_radius_m, req.sources.len())?;
+        let profile = self.profile(&req.vehicle, &req.driver)?;
+        let g = &*self.graph;
+        let time_w = TimeWeighting {
+            graph: g,
+            turns: &self.turns,
+        };
+        let energy_w = ProfileWeighting {
+            graph: g,
+            turns: &self.turns,
+            profile: &profile,
+            policy: SignalPolicy::default(),
+            cost: ProfileCost::Energy,
+        };
+        let targets: Vec<Vec<Endpoint>> =
+            destinations.iter().map(|d| d.endpoints.clone()).collect();
+        let rows: Vec<Vec<Option<(f64, f64, f64)>>> = sources
+            .par_iter()
+            .map(|s| {
+                self.with_space(|space| {
+                    one_to_many(g, &time_w, space, &s.endpoints, &targets)
+                        .into_iter()
+                        .map(|p| {
+                            p.map(|p| {
+                                let energy = p.cost_under(&energy_w)
+                                    + profile.potential_wh_per_m * path_rise_m(g, &p);
+                                (p.cost, p.length_m(g), energy)
+                            })
+                        })
+                        .collect()
+                })
+            })
+            .collect();
+        let pick = |k: usize| -> Vec<Vec<Option<f64>>> {
+            rows.iter()
+                .map(|row| {
+                    row.iter()
+                        .map(|c| {
+                            c.map(|(t, d, e)| match k {
+                                0 => t,
+                                1 => d,
+                                _ => e,
+                            })
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        Ok(MatrixResponse {
+            durations_s: pick(0),
+            distances_m: pick(1),
+            energies_wh: pick(2),
+            sources: sources.iter().map(|s| s.waypoint).collect(),
+            destinations: destinations.iter().map(|s| s.waypoint).collect(),
+        })
+    }
+}
+
+/// Height gained along a path (end minus start), from the shape elevations; 0 without.
+fn path_rise_m(g: &RoadGraph, p: &EdgePath) -> f64 {
+    p.driven_fractions()
+        .map(|(e, from, to)| match g.edge_elevation_m(e) {
+            Some(h) if h.len() >= 2 => f64::from(h[h.len() - 1] - h[0]) * (to - from),
+            _ => 0.0,
+        })
+        .sum()
+}

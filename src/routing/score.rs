@@ -1,0 +1,779 @@
+//! Scoring one candidate: the events along its path become a synthesis road, the road is
+//! driven (`synth`) and the drive scored (`powertrain`).
+//!
+//! A route is cut into *drives*, each from rest to rest: the origin, every via waypoint
+//! and both ends of a ferry start or end one. Along a drive:
+//! - each edge gives a segment with its speed limit (one per shape segment, with its
+//!   grade, when the graph has elevation);
+//! - each curve of an edge (`RoadGraph::edge_curves`) and each turn at an intersection
+//!   sharper than [`MIN_CORNER_ANGLE_DEG`] (`geometry::turns::turn_between`) is a corner,
+//!   its speed from the driver's lateral envelope;
+//! - the stop control at the end of each edge, facing the direction of travel: stop signs
+//!   stop the car; give-way signs, mini-roundabouts and level crossings slow it to
+//!   [`YIELD_SPEED_MPS`] over [`YIELD_ZONE_M`]; traffic signals follow the policy.
+//!
+//! Signals under `expected` (0 < p < 1): the drive is synthesized twice, once stopping at
+//! every signal and once at none, and every figure (time, energy, breakdown) is
+//! `p·stopped + (1 − p)·passed`. That is the exact expectation when the signals' effects
+//! add up (signals far enough apart that one stop does not change the next), and it is
+//! deterministic. The corner figures compare against the same drives without corners.
+//!
+//! On a ferry the car is parked: the crossing takes the ferry's time and, for a battery
+//! car, the accessories' energy; a combustion car's engine is off (no fuel).
+
+use std::collections::BTreeMap;
+
+use crate::geometry::geodesy::haversine_m;
+use crate::geometry::turns::turn_between;
+use crate::graph::{RoadGraph, StopControl, edge_flags};
+use crate::powertrain::{Breakdown, EnergyAccumulator, Powertrain, SimResult, Vehicle};
+use crate::synth::{self, Corner, Driver, Road, RoadSegment, SpeedPlan, StepOptions};
+
+use super::error::RoutingError;
+use super::search::EdgePath;
+use super::types::{
+    CornerSource, FuelUse, Include, Leg, ProfileSample, RouteCorner, RouteStop, Savings,
+    ScoredRoute, SegmentAnnotation, SignalPolicy, SnappedWaypoint, StopKind,
+};
+use super::weights::{
+    MIN_CORNER_ANGLE_DEG, STOP_DWELL_S, YIELD_SPEED_MPS, YIELD_ZONE_M, drive_plan, edge_speed_mps,
+    is_signal, is_yield, source_energy_wh, stop_probability,
+};
+
+/// Sample step of the speed profile.
+const PROFILE_DT_S: f64 = 1.0;
+/// Drives shorter than this are not synthesized (two waypoints on one spot).
+const MIN_DRIVE_M: f64 = 0.5;
+
+/// What scoring needs besides the path.
+pub struct ScoreContext<'a> {
+    pub graph: &'a RoadGraph,
+    pub vehicle: &'a Vehicle,
+    pub driver: &'a Driver,
+    /// A validated accumulator nothing has stepped yet.
+    pub fresh: &'a EnergyAccumulator,
+    pub departure_soc: f64,
+    pub policy: SignalPolicy,
+    pub include: Include,
+}
+
+/// A corner before synthesis, with what the response needs.
+#[derive(Debug, Clone, Copy)]
+struct CornerEvent {
+    corner: Corner,
+    lonlat: [f64; 2],
+    signed_angle_deg: f64,
+    source: CornerSource,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct StopEvent {
+    at_m: f64,
+    lonlat: [f64; 2],
+    kind: StopControl,
+}
+
+/// One rest-to-rest drive.
+#[derive(Debug, Clone, Default)]
+struct Drive {
+    /// Route distance at the drive's start.
+    start_m: f64,
+    segments: Vec<RoadSegment>,
+    corners: Vec<CornerEvent>,
+    /// Stop signs, signals and yields, in order.
+    controls: Vec<StopEvent>,
+    /// Geometry points with their distance from the drive's start.
+    points: Vec<([f64; 2], f64)>,
+}
+
+impl Drive {
+    fn length_m(&self) -> f64 {
+        self.segments.iter().map(|s| s.length_m).sum()
+    }
+
+    fn push_segment(&mut self, length_m: f64, speed_limit_mps: f64, grade: f64) {
+        if length_m <= 0.0 {
+            return;
+        }
+        if let Some(last) = self.segments.last_mut()
+            && last.speed_limit_mps == speed_limit_mps
+            && last.grade == grade
+        {
+            last.length_m += length_m;
+            return;
+        }
+        self.segments.push(RoadSegment {
+            length_m,
+            speed_limit_mps,
+            grade,
+        });
+    }
+
+    fn push_point(&mut self, p: [f64; 2], s_m: f64) {
+        if self.points.last().is_some_and(|&(q, _)| q == p) {
+            return;
+        }
+        self.points.push((p, s_m));
+    }
+
+    /// The synthesis road: `stop_signals` chooses the signals' outcome, `corners` whether
+    /// the corners are kept.
+    fn road(&self, stop_signals: bool, corners: bool) -> Road {
+        let length_m = self.length_m();
+        let mut segments = self.segments.clone();
+        let mut stops_at_m = Vec::new();
+        for c in &self.controls {
+            if c.kind == StopControl::Stop || (stop_signals && is_signal(c.kind)) {
+                stops_at_m.push(c.at_m.clamp(0.0, length_m));
+            } else if is_yield(c.kind) {
+                let from = (c.at_m - YIELD_ZONE_M / 2.0).max(0.0);
+                let to = (c.at_m + YIELD_ZONE_M / 2.0).min(length_m);
+                cap_speed(&mut segments, from, to, YIELD_SPEED_MPS);
+            }
+        }
+        Road {
+            segments,
+            corners: if corners {
+                self.corners.iter().map(|c| c.corner).collect()
+            } else {
+                Vec::new()
+            },
+            stops_at_m,
+            stop_dwell_s: STOP_DWELL_S,
+            start_speed_mps: 0.0,
+            end_speed_mps: 0.0,
+        }
+    }
+
+    fn has_signals(&self) -> bool {
+        self.controls.iter().any(|c| is_signal(c.kind))
+    }
+}
+
+/// Lowers the limit to `cap` over `[from, to]` (metres from the road's start), splitting
+/// segments at the ends.
+fn cap_speed(segments: &mut Vec<RoadSegment>, from: f64, to: f64, cap: f64) {
+    if to <= from {
+        return;
+    }
+    let mut out = Vec::with_capacity(segments.len() + 2);
+    let mut start = 0.0;
+    for s in segments.iter() {
+        let end = start + s.length_m;
+        let cuts = [start, from.clamp(start, end), to.clamp(start, end), end];
+        for w in cuts.windows(2) {
+            let len = w[1] - w[0];
+            if len <= 1e-9 {
+                continue;
+            }
+            let inside = w[0] >= from && w[1] <= to;
+            out.push(RoadSegment {
+                length_m: len,
+                speed_limit_mps: if inside {
+                    s.speed_limit_mps.min(cap)
+                } else {
+                    s.speed_limit_mps
+                },
+                grade: s.grade,
+            });
+        }
+        start = end;
+    }
+    *segments = out;
+}
+
+/// A ferry crossing.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    start_m: f64,
+    length_m: f64,
+    duration_s: f64,
+    from: [f64; 2],
+    to: [f64; 2],
+}
+
+#[derive(Debug, Clone)]
+enum Section {
+    Drive(Drive),
+    Ferry(Crossing),
+}
+
+/// The part of `shape` between `from_m` and `to_m` along it.
+pub fn cut_shape(shape: &[[f64; 2]], from_m: f64, to_m: f64) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    if shape.is_empty() {
+        return out;
+    }
+    // Within a centimetre of an end is the end: the stored edge length (f32) and this
+    // sum of segments differ by rounding.
+    let total: f64 = shape.windows(2).map(|w| haversine_m(w[0], w[1])).sum();
+    let from_m = if from_m <= 0.01 { 0.0 } else { from_m };
+    let to_m = if to_m >= total - 0.01 {
+        f64::INFINITY
+    } else {
+        to_m
+    };
+    let mut walked = 0.0;
+    let lerp =
+        |a: [f64; 2], b: [f64; 2], t: f64| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+    if from_m <= 0.0 {
+        out.push(shape[0]);
+    }
+    for w in shape.windows(2) {
+        let seg = haversine_m(w[0], w[1]);
+        let (a, b) = (walked, walked + seg);
+        if seg > 0.0 {
+            if from_m > a && from_m < b {
+                out.push(lerp(w[0], w[1], (from_m - a) / seg));
+            }
+            if to_m > a && to_m < b {
+                out.push(lerp(w[0], w[1], (to_m - a) / seg));
+                return out;
+            }
+        }
+        if b >= from_m && b <= to_m {
+            out.push(w[1]);
+        }
+        walked = b;
+    }
+    out
+}
+
+/// Lays the legs out as drives and crossings.
+fn lay_out(graph: &RoadGraph, legs: &[EdgePath]) -> (Vec<Vec<Section>>, Vec<f64>) {
+    let mut all = Vec::with_capacity(legs.len());
+    let mut leg_lengths = Vec::with_capacity(legs.len());
+    let mut route_m = 0.0;
+    for path in legs {
+        let mut sections = Vec::new();
+        let mut drive = Drive {
+            start_m: route_m,
+            ..Drive::default()
+        };
+        let leg_start = route_m;
+        let last = path.edges.len().saturating_sub(1);
+        let mut prev: Option<u32> = None;
+        for (i, (e, from, to)) in path.driven_fractions().enumerate() {
+            let edge_len = f64::from(graph.edge_length_m[e as usize]);
+            let (from_m, to_m) = (from * edge_len, to * edge_len);
+            let len = (to_m - from_m).max(0.0);
+            let shape = graph.edge_shape(e);
+            if graph.has_flag(e, edge_flags::FERRY) {
+                let cut = cut_shape(shape, from_m, to_m);
+                if drive.length_m() > 0.0 {
+                    sections.push(Section::Drive(std::mem::take(&mut drive)));
+                }
+                let frac = if edge_len > 0.0 { len / edge_len } else { 0.0 };
+                sections.push(Section::Ferry(Crossing {
+                    start_m: route_m,
+                    length_m: len,
+                    duration_s: f64::from(graph.edge_duration_s[e as usize]) * frac,
+                    from: cut.first().copied().unwrap_or(shape[0]),
+                    to: cut.last().copied().unwrap_or(shape[shape.len() - 1]),
+                }));
+                route_m += len;
+                drive = Drive {
+                    start_m: route_m,
+                    ..Drive::default()
+                };
+                prev = None;
+                continue;
+            }
+            let s0 = drive.length_m();
+            if let Some(p) = prev {
+                let turn = turn_between(graph.edge_shape(p), shape);
+                let angle = turn.angle_deg.abs().min(180.0);
+                if angle >= MIN_CORNER_ANGLE_DEG {
+                    drive.corners.push(CornerEvent {
+                        corner: Corner {
+                            at_m: s0,
+                            radius_m: turn.radius_m,
+                            angle_deg: angle,
+                            speed_mps: None,
+                        },
+                        lonlat: shape[0],
+                        signed_angle_deg: turn.angle_deg,
+                        source: CornerSource::Intersection,
+                    });
+                }
+            }
+            let v = edge_speed_mps(graph, e);
+            match graph.edge_elevation_m(e) {
+                Some(h) if h.len() == shape.len() && shape.len() >= 2 => {
+                    let mut walked = 0.0f64;
+                    for (w, hh) in shape.windows(2).zip(h.windows(2)) {
+                        let run = haversine_m(w[0], w[1]);
+                        let (a, b) = (walked.max(from_m), (walked + run).min(to_m));
+                        if b > a && run > 0.0 {
+                            let grade = (f64::from(hh[1] - hh[0]) / run).clamp(-0.45, 0.45);
+                            drive.push_segment(b - a, v, grade);
+                        }
+                        walked += run;
+                    }
+                    // Rounding can leave the sum a hair off the edge's stored length.
+                    let got = drive.length_m() - s0;
+                    if got < len {
+                        drive.push_segment(len - got, v, 0.0);
+                    }
+                }
+                _ => drive.push_segment(len, v, 0.0),
+            }
+            for c in graph.edge_curves(e) {
+                let off = f64::from(c.offset_m);
+                if off < from_m || off > to_m {
+                    continue;
+                }
+                let angle = f64::from(c.angle_deg).clamp(1e-3, 180.0);
+                let signed = match c.side {
+                    crate::graph::Side::Left => angle,
+                    crate::graph::Side::Right => -angle,
+                };
+                let at = s0 + off - from_m;
+                drive.corners.push(CornerEvent {
+                    corner: Corner {
+                        at_m: at,
+                        radius_m: f64::from(c.radius_m).max(1.0),
+                        angle_deg: angle,
+                        speed_mps: None,
+                    },
+                    lonlat: point_at(shape, off),
+                    signed_angle_deg: signed,
+                    source: CornerSource::Curve,
+                });
+            }
+            for p in cut_shape(shape, from_m, to_m) {
+                // Distance of the point along the drive: measured as we go.
+                let s = match drive.points.last() {
+                    Some(&(q, sq)) => sq + haversine_m(q, p),
+                    None => 0.0,
+                };
+                drive.push_point(p, s.min(drive.length_m()));
+            }
+            let control = graph.edge_end_control[e as usize];
+            if i < last && to >= 1.0 && control != StopControl::None {
+                drive.controls.push(StopEvent {
+                    at_m: drive.length_m(),
+                    lonlat: shape[shape.len() - 1],
+                    kind: control,
+                });
+            }
+            route_m += len;
+            prev = Some(e);
+        }
+        if drive.length_m() > 0.0 || sections.is_empty() {
+            sections.push(Section::Drive(drive));
+        }
+        leg_lengths.push(route_m - leg_start);
+        all.push(sections);
+    }
+    (all, leg_lengths)
+}
+
+fn point_at(shape: &[[f64; 2]], at_m: f64) -> [f64; 2] {
+    cut_shape(shape, at_m, at_m + 1e-6)
+        .first()
+        .copied()
+        .unwrap_or(shape[0])
+}
+
+/// Additive figures of a drive (or a mix of drives).
+#[derive(Debug, Clone, Copy, Default)]
+struct Totals {
+    duration_s: f64,
+    /// DC, or the fuel's energy.
+    energy_wh: f64,
+    ac_wh: f64,
+    litres: f64,
+    co2_g: f64,
+    breakdown: Breakdown,
+}
+
+impl Totals {
+    fn of(result: &SimResult, plan: &SpeedPlan) -> Self {
+        Self {
+            duration_s: plan.duration_s,
+            energy_wh: source_energy_wh(result),
+            ac_wh: result.ac_wh,
+            litres: result.fuel.map_or(0.0, |f| f.litres),
+            co2_g: result.fuel.map_or(0.0, |f| f.co2_g),
+            breakdown: result.breakdown,
+        }
+    }
+
+    /// `wa·a + wb·b`, field by field.
+    fn combine(a: &Self, b: &Self, wa: f64, wb: f64) -> Self {
+        let m = |x: f64, y: f64| wa * x + wb * y;
+        let (ba, bb) = (&a.breakdown, &b.breakdown);
+        Self {
+            duration_s: m(a.duration_s, b.duration_s),
+            energy_wh: m(a.energy_wh, b.energy_wh),
+            ac_wh: m(a.ac_wh, b.ac_wh),
+            litres: m(a.litres, b.litres),
+            co2_g: m(a.co2_g, b.co2_g),
+            breakdown: Breakdown {
+                aerodynamic_wh: m(ba.aerodynamic_wh, bb.aerodynamic_wh),
+                rolling_wh: m(ba.rolling_wh, bb.rolling_wh),
+                grade_up_wh: m(ba.grade_up_wh, bb.grade_up_wh),
+                grade_down_wh: m(ba.grade_down_wh, bb.grade_down_wh),
+                cornering_wh: m(ba.cornering_wh, bb.cornering_wh),
+                inertia_wh: m(ba.inertia_wh, bb.inertia_wh),
+                motor_loss_wh: m(ba.motor_loss_wh, bb.motor_loss_wh),
+                battery_loss_wh: m(ba.battery_loss_wh, bb.battery_loss_wh),
+                accessories_wh: m(ba.accessories_wh, bb.accessories_wh),
+                regen_recovered_wh: m(ba.regen_recovered_wh, bb.regen_recovered_wh),
+                friction_braking_wh: m(ba.friction_braking_wh, bb.friction_braking_wh),
+            },
+        }
+    }
+
+    /// `(1 − p)·a + p·b`: the expectation over a stop with probability `p`.
+    fn mix(a: &Self, b: &Self, p: f64) -> Self {
+        Self::combine(a, b, 1.0 - p, p)
+    }
+
+    fn add(&mut self, o: &Self) {
+        *self = Self::combine(self, o, 1.0, 1.0);
+    }
+}
+
+fn scoring_error(e: synth::SynthError) -> RoutingError {
+    RoutingError::Scoring {
+        reason: e.to_string(),
+    }
+}
+
+/// A drive synthesized: the plan used for the profile and events, and the mixed figures
+/// with and without corners.
+struct DriveScore {
+    plan: SpeedPlan,
+    with: Totals,
+    without_corners: Totals,
+}
+
+fn drive_drive(ctx: &ScoreContext<'_>, drive: &Drive) -> Result<DriveScore, RoutingError> {
+    let options = StepOptions::default();
+    let run = |stop: bool, corners: bool| -> Result<(SpeedPlan, Totals), RoutingError> {
+        let plan = synth::plan(&drive.road(stop, corners), ctx.driver).map_err(scoring_error)?;
+        let result = drive_plan(&plan, ctx.fresh, options);
+        let totals = Totals::of(&result, &plan);
+        Ok((plan, totals))
+    };
+    let p = if drive.has_signals() {
+        stop_probability(StopControl::TrafficSignals, ctx.policy)
+    } else {
+        0.0
+    };
+    let has_corners = !drive.corners.is_empty();
+    if p <= 0.0 || p >= 1.0 {
+        let stop = p >= 1.0;
+        let (plan, with) = run(stop, true)?;
+        let without_corners = if has_corners {
+            run(stop, false)?.1
+        } else {
+            with
+        };
+        return Ok(DriveScore {
+            plan,
+            with,
+            without_corners,
+        });
+    }
+    let (plan_pass, pass) = run(false, true)?;
+    let (plan_stop, stopped) = run(true, true)?;
+    let without_corners = if has_corners {
+        Totals::mix(&run(false, false)?.1, &run(true, false)?.1, p)
+    } else {
+        Totals::mix(&pass, &stopped, p)
+    };
+    Ok(DriveScore {
+        plan: if p >= 0.5 { plan_stop } else { plan_pass },
+        with: Totals::mix(&pass, &stopped, p),
+        without_corners,
+    })
+}
+
+fn breakdown_map(b: &Breakdown) -> BTreeMap<String, f64> {
+    [
+        ("aerodynamic_wh", b.aerodynamic_wh),
+        ("rolling_wh", b.rolling_wh),
+        ("grade_up_wh", b.grade_up_wh),
+        ("grade_down_wh", b.grade_down_wh),
+        ("cornering_wh", b.cornering_wh),
+        ("inertia_wh", b.inertia_wh),
+        ("motor_loss_wh", b.motor_loss_wh),
+        ("battery_loss_wh", b.battery_loss_wh),
+        ("accessories_wh", b.accessories_wh),
+        ("regen_recovered_wh", b.regen_recovered_wh),
+        ("friction_braking_wh", b.friction_braking_wh),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
+}
+
+/// Synthesizes and scores a route made of one path per leg. `waypoints` are the snapped
+/// waypoints (one more than `legs`). The ranking fields (`objective_cost`, savings) are
+/// left for the caller.
+pub fn score_route(
+    ctx: &ScoreContext<'_>,
+    legs: &[EdgePath],
+    waypoints: &[SnappedWaypoint],
+) -> Result<ScoredRoute, RoutingError> {
+    let graph = ctx.graph;
+    let (layout, leg_lengths) = lay_out(graph, legs);
+    let electric = match &ctx.vehicle.powertrain {
+        Powertrain::Electric(e) => Some(e),
+        Powertrain::Combustion(_) => None,
+    };
+    let mut total = Totals::default();
+    let mut total_without = Totals::default();
+    let mut out_legs = Vec::with_capacity(layout.len());
+    let mut corners = Vec::new();
+    let mut stops = Vec::new();
+    let mut profile = Vec::new();
+    let mut geometry: Vec<[f64; 2]> = Vec::new();
+    let mut corners_count = 0usize;
+    let mut stops_count = 0.0;
+    let mut clock_s = 0.0;
+    for (li, sections) in layout.iter().enumerate() {
+        let mut leg_totals = Totals::default();
+        let mut annotations = Vec::new();
+        for section in sections {
+            match section {
+                Section::Ferry(c) => {
+                    let mut t = Totals {
+                        duration_s: c.duration_s,
+                        ..Totals::default()
+                    };
+                    if let Some(e) = electric {
+                        let wh = ctx.vehicle.accessory_w * c.duration_s / 3600.0;
+                        t.energy_wh = wh;
+                        t.ac_wh = wh / e.charger_efficiency;
+                        t.breakdown.accessories_wh = wh;
+                    }
+                    leg_totals.add(&t);
+                    total_without.add(&t);
+                    if ctx.include.geometry {
+                        for p in [c.from, c.to] {
+                            if geometry.last() != Some(&p) {
+                                geometry.push(p);
+                            }
+                        }
+                    }
+                    if ctx.include.annotations && c.length_m > 0.0 {
+                        annotations.push(SegmentAnnotation {
+                            distance_m: c.length_m,
+                            duration_s: c.duration_s,
+                            speed_mps: c.length_m / c.duration_s.max(1e-9),
+                        });
+                    }
+                    if ctx.include.speed_profile {
+                        let v = c.length_m / c.duration_s.max(1e-9);
+                        profile.push(ProfileSample {
+                            t_s: clock_s,
+                            s_m: c.start_m,
+                            v_mps: v,
+                        });
+                        profile.push(ProfileSample {
+                            t_s: clock_s + c.duration_s,
+                            s_m: c.start_m + c.length_m,
+                            v_mps: v,
+                        });
+                    }
+                    clock_s += c.duration_s;
+                }
+                Section::Drive(d) => {
+                    if d.length_m() < MIN_DRIVE_M {
+                        continue;
+                    }
+                    let score = drive_drive(ctx, d)?;
+                    leg_totals.add(&score.with);
+                    total_without.add(&score.without_corners);
+                    corners_count += d.corners.len();
+                    for c in &d.controls {
+                        let p = stop_probability(c.kind, ctx.policy);
+                        stops_count += p;
+                        if ctx.include.events && (p > 0.0 || is_signal(c.kind)) {
+                            stops.push(RouteStop {
+                                at_m: d.start_m + c.at_m,
+                                lonlat: c.lonlat,
+                                kind: StopKind::Control(c.kind),
+                                stop_probability: p,
+                            });
+                        }
+                    }
+                    if ctx.include.events {
+                        let mut speed = vec![0.0; d.corners.len()];
+                        for cp in &score.plan.corners {
+                            if let Some(s) = speed.get_mut(cp.index) {
+                                *s = cp.target_speed_mps;
+                            }
+                        }
+                        for (c, v) in d.corners.iter().zip(speed) {
+                            corners.push(RouteCorner {
+                                at_m: d.start_m + c.corner.at_m,
+                                lonlat: c.lonlat,
+                                angle_deg: c.signed_angle_deg,
+                                radius_m: c.corner.radius_m,
+                                speed_mps: v,
+                                source: c.source,
+                            });
+                        }
+                    }
+                    if ctx.include.geometry {
+                        for &(p, _) in &d.points {
+                            if geometry.last() != Some(&p) {
+                                geometry.push(p);
+                            }
+                        }
+                    }
+                    if ctx.include.annotations {
+                        for w in d.points.windows(2) {
+                            let (s0, s1) = (w[0].1, w[1].1);
+                            let dt =
+                                score.plan.time_at_distance(s1) - score.plan.time_at_distance(s0);
+                            let dist = haversine_m(w[0].0, w[1].0);
+                            annotations.push(SegmentAnnotation {
+                                distance_m: dist,
+                                duration_s: dt.max(0.0),
+                                speed_mps: if dt > 0.0 { dist / dt } else { 0.0 },
+                            });
+                        }
+                    }
+                    if ctx.include.speed_profile {
+                        let trace = score.plan.sample(PROFILE_DT_S);
+                        for (i, (&t, &v)) in trace
+                            .trace
+                            .time_s
+                            .iter()
+                            .zip(&trace.trace.speed_mps)
+                            .enumerate()
+                        {
+                            profile.push(ProfileSample {
+                                t_s: clock_s + t,
+                                s_m: d.start_m + trace.distance_m[i],
+                                v_mps: v,
+                            });
+                        }
+                    }
+                    clock_s += score.plan.duration_s;
+                }
+            }
+        }
+        if li + 1 < layout.len() {
+            stops_count += 1.0;
+            if ctx.include.events {
+                let w = waypoints[li + 1];
+                stops.push(RouteStop {
+                    at_m: leg_lengths[..=li].iter().sum(),
+                    lonlat: w.location_lonlat,
+                    kind: StopKind::Waypoint,
+                    stop_probability: 1.0,
+                });
+            }
+        }
+        out_legs.push(Leg {
+            distance_m: leg_lengths[li],
+            duration_s: leg_totals.duration_s,
+            energy_wh: leg_totals.energy_wh,
+            annotations,
+        });
+        total.add(&leg_totals);
+    }
+    if ctx.include.geometry {
+        // The geometry runs between the snapped locations, whatever the cut edges give.
+        if let (Some(first), Some(last)) = (waypoints.first(), waypoints.last()) {
+            if geometry.first() != Some(&first.location_lonlat) {
+                geometry.insert(0, first.location_lonlat);
+            }
+            if geometry.last() != Some(&last.location_lonlat) {
+                geometry.push(last.location_lonlat);
+            }
+        }
+    }
+    let distance_m: f64 = leg_lengths.iter().sum();
+    let arrival_soc = electric
+        .map(|e| (ctx.departure_soc - total.energy_wh / e.battery.capacity_wh).clamp(-1.0, 1.0));
+    let fuel = electric.is_none().then_some(FuelUse {
+        litres: total.litres,
+        co2_kg: total.co2_g / 1000.0,
+    });
+    Ok(ScoredRoute {
+        kinds: Vec::new(),
+        distance_m,
+        duration_s: total.duration_s,
+        energy_wh: total.energy_wh,
+        ac_energy_wh: total.ac_wh,
+        wh_per_km: if distance_m > 0.0 {
+            total.energy_wh / (distance_m / 1000.0)
+        } else {
+            0.0
+        },
+        fuel,
+        arrival_soc,
+        breakdown: if ctx.include.breakdown {
+            breakdown_map(&total.breakdown)
+        } else {
+            BTreeMap::new()
+        },
+        stops_count,
+        corners_count,
+        corner_time_s: total.duration_s - total_without.duration_s,
+        corner_energy_wh: total.energy_wh - total_without.energy_wh,
+        savings_vs_fastest: Savings {
+            energy_wh: 0.0,
+            duration_s: 0.0,
+            energy_percent: 0.0,
+        },
+        objective_cost: 0.0,
+        geometry,
+        legs: out_legs,
+        corners,
+        stops,
+        speed_profile: profile,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cap_speed_splits_segments() {
+        let mut s = vec![
+            RoadSegment {
+                length_m: 100.0,
+                speed_limit_mps: 10.0,
+                grade: 0.0,
+            },
+            RoadSegment {
+                length_m: 100.0,
+                speed_limit_mps: 20.0,
+                grade: 0.01,
+            },
+        ];
+        cap_speed(&mut s, 95.0, 105.0, 4.0);
+        let lens: Vec<f64> = s.iter().map(|x| x.length_m).collect();
+        let limits: Vec<f64> = s.iter().map(|x| x.speed_limit_mps).collect();
+        assert_eq!(lens.len(), 4);
+        assert!((lens.iter().sum::<f64>() - 200.0).abs() < 1e-9);
+        assert_eq!(limits, vec![10.0, 4.0, 4.0, 20.0]);
+        assert_eq!(s[2].grade, 0.01);
+    }
+
+    #[test]
+    fn cut_shape_interpolates_the_ends() {
+        let shape = [[14.5, 35.9], [14.501, 35.9], [14.502, 35.9]];
+        let total = haversine_m(shape[0], shape[2]);
+        let cut = cut_shape(&shape, total * 0.25, total * 0.75);
+        assert_eq!(cut.len(), 3);
+        assert!((cut[0][0] - 14.5005).abs() < 1e-6);
+        assert_eq!(cut[1], shape[1]);
+        assert!((cut[2][0] - 14.5015).abs() < 1e-6);
+        let whole = cut_shape(&shape, 0.0, total);
+        assert_eq!(whole, shape.to_vec());
+        let tail = cut_shape(&shape, total * 0.75, total);
+        assert_eq!(tail.len(), 2);
+        assert_eq!(tail[1], shape[2]);
+    }
+}
