@@ -731,6 +731,7 @@ pub fn score_route(
         corners,
         stops,
         speed_profile: profile,
+        edges: legs.iter().flat_map(|p| p.edges.iter().copied()).collect(),
     })
 }
 

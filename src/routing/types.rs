@@ -270,6 +270,9 @@ pub struct ScoredRoute {
     pub corners: Vec<RouteCorner>,
     pub stops: Vec<RouteStop>,
     pub speed_profile: Vec<ProfileSample>,
+    /// The directed edges driven, in order (all legs); for tests and diagnostics.
+    #[serde(skip)]
+    pub edges: Vec<u32>,
 }
 
 /// The answer to a [`RouteRequest`].
