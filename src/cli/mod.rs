@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 pub mod calibrate;
 pub mod cycle;
+pub mod synth;
 pub mod trace_csv;
 pub mod vehicle_arg;
 
@@ -34,6 +35,10 @@ pub enum Command {
     Build(build::Args),
     /// Export curves or stops of a graph file as GeoJSON
     Inspect(inspect::Args),
+    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
+    Synth(synth::Args),
+    /// A single corner's share of a stretch's energy against the straights either side.
+    SynthHorizon(synth::HorizonArgs),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -44,5 +49,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
+        Command::Synth(args) => synth::run(args),
+        Command::SynthHorizon(args) => synth::run_horizon(args),
     }
 }
