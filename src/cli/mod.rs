@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 pub mod calibrate;
 pub mod cycle;
 pub mod openapi;
+pub mod synth;
 pub mod trace_csv;
 pub mod vehicle_arg;
 
@@ -40,6 +41,10 @@ pub enum Command {
     Inspect(inspect::Args),
     /// Serve the HTTP API (native /v1 and OSRM-compatible endpoints).
     Serve(serve::Args),
+    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
+    Synth(synth::Args),
+    /// A single corner's share of a stretch's energy against the straights either side.
+    SynthHorizon(synth::HorizonArgs),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -52,5 +57,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Serve(args) => serve::run(args),
+        Command::Synth(args) => synth::run(args),
+        Command::SynthHorizon(args) => synth::run_horizon(args),
     }
 }
