@@ -34,6 +34,54 @@ paths:
             text/plain:
               schema:
                 type: string
+  /nearest/v1/{profile}/{coordinates}:
+    get:
+      tags:
+      - osrm
+      summary: The `number` nearest road segments to one coordinate.
+      operationId: osrm_nearest
+      parameters:
+      - name: profile
+        in: path
+        description: 'Ignored, as by osrm-routed: `driving`'
+        required: true
+        schema:
+          type: string
+        example: driving
+      - name: coordinates
+        in: path
+        description: One `lon,lat`
+        required: true
+        schema:
+          type: string
+        example: 14.5035,35.8989
+      - name: number
+        in: query
+        description: How many segments (default 1, at most 100)
+        required: false
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      responses:
+        '200':
+          description: '`code: Ok` and the waypoints, nearest first'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/OsrmNearestResponse'
+        '400':
+          description: 'OSRM error codes: InvalidUrl, InvalidQuery, InvalidOptions, InvalidValue, NoSegment, TooBig'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '503':
+          description: Over the concurrency limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
   /ready:
     get:
       tags:
@@ -53,6 +101,196 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Readiness'
+  /route/v1/{profile}/{coordinates}:
+    get:
+      tags:
+      - osrm
+      summary: |-
+        Routes between the coordinates (origin, vias, destination), OSRM's shape, each with its
+        energy. Coordinates are `lon,lat;lon,lat...`, `polyline(...)` or `polyline6(...)`.
+      operationId: osrm_route
+      parameters:
+      - name: profile
+        in: path
+        description: 'Ignored, as by osrm-routed: `driving`'
+        required: true
+        schema:
+          type: string
+        example: driving
+      - name: coordinates
+        in: path
+        description: '`lon,lat;lon,lat...`'
+        required: true
+        schema:
+          type: string
+        example: 14.5035,35.8989;14.4860,35.9110
+      - name: alternatives
+        in: query
+        description: '`true`, `false` or a number of alternatives besides the best'
+        required: false
+        schema:
+          type: string
+      - name: overview
+        in: query
+        description: '`simplified` (default), `full` or `false`'
+        required: false
+        schema:
+          type: string
+      - name: geometries
+        in: query
+        description: '`polyline` (default), `polyline6` or `geojson`'
+        required: false
+        schema:
+          type: string
+      - name: steps
+        in: query
+        description: Only `false`
+        required: false
+        schema:
+          type: boolean
+      - name: annotations
+        in: query
+        description: '`true`, `false`, or a list of `distance`, `duration`, `speed`'
+        required: false
+        schema:
+          type: string
+      - name: radiuses
+        in: query
+        description: Snapping radius per coordinate (`unlimited` or metres); the largest applies to all
+        required: false
+        schema:
+          type: string
+      - name: vehicle
+        in: query
+        description: Vehicle preset or stored id (default `volt-2013`)
+        required: false
+        schema:
+          type: string
+      - name: driver
+        in: query
+        description: Driver preset or stored id (default `typical`)
+        required: false
+        schema:
+          type: string
+      - name: objective
+        in: query
+        description: '`energy` (default), `time`, `distance` or `cost`'
+        required: false
+        schema:
+          type: string
+      - name: signals
+        in: query
+        description: '`expected` (default), `worst` or `best`'
+        required: false
+        schema:
+          type: string
+      responses:
+        '200':
+          description: '`code: Ok` and the routes, best first'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/OsrmRouteResponse'
+        '400':
+          description: 'OSRM error codes: InvalidUrl, InvalidQuery, InvalidValue, InvalidOptions, NoSegment, NoRoute, TooBig'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '503':
+          description: Over the concurrency limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '504':
+          description: Past the request deadline
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+  /table/v1/{profile}/{coordinates}:
+    get:
+      tags:
+      - osrm
+      summary: Durations (and distances, energies) between the coordinates, OSRM's shape.
+      operationId: osrm_table
+      parameters:
+      - name: profile
+        in: path
+        description: 'Ignored, as by osrm-routed: `driving`'
+        required: true
+        schema:
+          type: string
+        example: driving
+      - name: coordinates
+        in: path
+        description: '`lon,lat;lon,lat...`'
+        required: true
+        schema:
+          type: string
+        example: 14.5035,35.8989;14.4860,35.9110;14.4950,35.9050
+      - name: sources
+        in: query
+        description: Indices `0;2` or `all`
+        required: false
+        schema:
+          type: string
+      - name: destinations
+        in: query
+        description: Indices `1;3` or `all`
+        required: false
+        schema:
+          type: string
+      - name: annotations
+        in: query
+        description: List of `duration` (default), `distance`, `energy`
+        required: false
+        schema:
+          type: string
+      - name: radiuses
+        in: query
+        description: Snapping radius per coordinate; the largest applies to all
+        required: false
+        schema:
+          type: string
+      - name: vehicle
+        in: query
+        description: Vehicle preset or stored id (default `volt-2013`)
+        required: false
+        schema:
+          type: string
+      - name: driver
+        in: query
+        description: Driver preset or stored id (default `typical`)
+        required: false
+        schema:
+          type: string
+      responses:
+        '200':
+          description: '`code: Ok` and the matrices'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/OsrmTableResponse'
+        '400':
+          description: 'OSRM error codes: InvalidUrl, InvalidQuery, InvalidValue, InvalidOptions, NoSegment, TooBig'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '503':
+          description: Over the concurrency limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '504':
+          description: Past the request deadline
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
   /v1/cycles/evaluate:
     post:
       tags:
@@ -180,6 +418,130 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorBody'
+  /v1/matrix:
+    post:
+      tags:
+      - native
+      summary: Time, distance and energy between every source and every destination.
+      operationId: post_matrix
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/MatrixRequest'
+        required: true
+      responses:
+        '200':
+          description: The matrices
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/MatrixResponse'
+        '400':
+          description: Malformed body, bad coordinate, or over the size limit (TooBig)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: Unknown vehicle or driver
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '413':
+          description: Body over the size limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '415':
+          description: Body is not JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '422':
+          description: A coordinate has no road within the snapping radius
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '503':
+          description: Over the concurrency limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '504':
+          description: Past the request deadline
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+  /v1/routes:
+    post:
+      tags:
+      - native
+      summary: |-
+        Ranked routes from origin to destination (through vias), each driven in simulation
+        and scored.
+      operationId: post_routes
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/RoutesRequest'
+        required: true
+      responses:
+        '200':
+          description: Routes, best first
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RoutesResponse'
+        '400':
+          description: Malformed body, bad coordinate or parameter, or over a size limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: Unknown vehicle or driver
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '413':
+          description: Body over the size limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '415':
+          description: Body is not JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '422':
+          description: Nothing within the snapping radius, or no route
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '503':
+          description: Over the concurrency limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '504':
+          description: Past the request deadline
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
   /v1/vehicles:
     get:
       tags:
@@ -235,6 +597,52 @@ components:
           type: string
         ok:
           type: boolean
+    Corner:
+      type: object
+      required:
+      - at_m
+      - location
+      - angle_deg
+      - radius_m
+      - speed_mps
+      - source
+      properties:
+        angle_deg:
+          type: number
+          format: double
+          description: 'Signed heading change: positive left, negative right.'
+        at_m:
+          type: number
+          format: double
+          description: Metres from the route's start.
+        location:
+          type: array
+          items:
+            type: number
+            format: double
+        radius_m:
+          type: number
+          format: double
+        source:
+          type: string
+          description: '`intersection` (a turn) or `curve` (along a road).'
+        speed_mps:
+          type: number
+          format: double
+    CostWeights:
+      type: object
+      description: Weights of the `cost` objective; required with it.
+      properties:
+        price_per_kwh:
+          type: number
+          format: double
+        price_per_litre:
+          type: number
+          format: double
+        value_of_time_per_hour:
+          type: number
+          format: double
+      additionalProperties: false
     CycleFuel:
       type: object
       required:
@@ -515,6 +923,30 @@ components:
         way_id:
           type: integer
           format: int64
+    Fuel:
+      type: object
+      required:
+      - litres
+      - co2_kg
+      properties:
+        co2_kg:
+          type: number
+          format: double
+        litres:
+          type: number
+          format: double
+    Geometry:
+      oneOf:
+      - $ref: '#/components/schemas/LineString'
+      - type: string
+      description: 'A route geometry: a GeoJSON LineString, or a `polyline6` string.'
+    GeometryFormat:
+      type: string
+      description: How the route geometry is returned.
+      enum:
+      - geojson
+      - polyline6
+      - none
     GraphInfo:
       type: object
       required:
@@ -542,6 +974,441 @@ components:
           type: string
           description: Always `ok` while the process answers.
         version:
+          type: string
+    IncludeSpec:
+      type: object
+      description: What to include in each route.
+      properties:
+        annotations:
+          type: boolean
+          description: Per-segment distance, duration and speed in each leg.
+          default: false
+        breakdown:
+          type: boolean
+          description: DC energy by cause.
+          default: true
+        corners:
+          type: boolean
+          description: The corners with their positions, angles, radii and speeds.
+          default: true
+        geometry:
+          $ref: '#/components/schemas/GeometryFormat'
+          default: geojson
+        speed_profile:
+          type: boolean
+          description: Samples (t, s, v) of the synthesized speed profile.
+          default: false
+        stops:
+          type: boolean
+          description: The stops with their positions, kinds and probabilities.
+          default: true
+      additionalProperties: false
+    Leg:
+      type: object
+      required:
+      - distance_m
+      - duration_s
+      - energy_wh
+      properties:
+        annotations:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/SegmentAnnotation'
+          description: One per geometry segment, with `include.annotations`.
+        distance_m:
+          type: number
+          format: double
+        duration_s:
+          type: number
+          format: double
+        energy_wh:
+          type: number
+          format: double
+    LineString:
+      type: object
+      description: A GeoJSON LineString of `[lon, lat]` points.
+      required:
+      - type
+      - coordinates
+      properties:
+        coordinates:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+        type:
+          type: string
+          description: Always `LineString`.
+    MatrixRequest:
+      type: object
+      required:
+      - sources
+      properties:
+        destinations:
+          type:
+          - array
+          - 'null'
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: '`[lon, lat]` of each destination; the sources when absent.'
+        driver:
+          oneOf:
+          - $ref: '#/components/schemas/ProfileRef'
+          - type: 'null'
+        snap_radius_m:
+          type:
+          - number
+          - 'null'
+          format: double
+        sources:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: '`[lon, lat]` of each source.'
+        vehicle:
+          oneOf:
+          - $ref: '#/components/schemas/ProfileRef'
+          - type: 'null'
+      additionalProperties: false
+      example:
+        destinations:
+        - - 14.495
+          - 35.905
+        sources:
+        - - 14.5035
+          - 35.8989
+        - - 14.486
+          - 35.911
+        vehicle: volt-2013
+    MatrixResponse:
+      type: object
+      description: |-
+        `x[i][j]` from source `i` to destination `j` along the time-fastest path; `null`
+        where there is no path. Energy is the sum of the precomputed edge energy weights of
+        that path (straight road, corner and stop penalties), not a full synthesis.
+      required:
+      - durations_s
+      - distances_m
+      - energies_wh
+      - sources
+      - destinations
+      properties:
+        destinations:
+          type: array
+          items:
+            $ref: '#/components/schemas/Waypoint'
+        distances_m:
+          type: array
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+        durations_s:
+          type: array
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+        energies_wh:
+          type: array
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+        sources:
+          type: array
+          items:
+            $ref: '#/components/schemas/Waypoint'
+    ObjectiveName:
+      type: string
+      description: What "best" means.
+      enum:
+      - energy
+      - time
+      - distance
+      - cost
+    OsrmAnnotation:
+      type: object
+      description: Per geometry segment of a leg, with `annotations=...`.
+      properties:
+        distance:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+        duration:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+        speed:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+    OsrmGeometry:
+      oneOf:
+      - type: string
+      - $ref: '#/components/schemas/OsrmLineString'
+      description: '`geometries=polyline|polyline6` give a string, `geojson` a LineString.'
+    OsrmLeg:
+      type: object
+      required:
+      - steps
+      - weight
+      - summary
+      - duration
+      - distance
+      - energy_wh
+      properties:
+        annotation:
+          oneOf:
+          - $ref: '#/components/schemas/OsrmAnnotation'
+          - type: 'null'
+        distance:
+          type: number
+          format: double
+        duration:
+          type: number
+          format: double
+        energy_wh:
+          type: number
+          format: double
+          description: DC energy of the leg (Wh), ecoroute's addition.
+        steps:
+          type: array
+          items:
+            type: object
+          description: 'Always empty: ecoroute gives no turn-by-turn steps (`steps=false`).'
+        summary:
+          type: string
+        weight:
+          type: number
+          format: double
+    OsrmLineString:
+      type: object
+      description: A GeoJSON LineString.
+      required:
+      - coordinates
+      - type
+      properties:
+        coordinates:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+        type:
+          type: string
+          description: Always `LineString`.
+    OsrmNearestResponse:
+      type: object
+      required:
+      - code
+      - waypoints
+      properties:
+        code:
+          type: string
+        waypoints:
+          type: array
+          items:
+            $ref: '#/components/schemas/OsrmNearestWaypoint'
+    OsrmNearestWaypoint:
+      type: object
+      description: 'A `/nearest` answer: the waypoint and the OSM ids of the road segment''s two ends.'
+      required:
+      - nodes
+      - hint
+      - location
+      - name
+      - distance
+      properties:
+        distance:
+          type: number
+          format: double
+        hint:
+          type: string
+        location:
+          type: array
+          items:
+            type: number
+            format: double
+        name:
+          type: string
+        nodes:
+          type: array
+          items:
+            type: integer
+            format: int64
+    OsrmRoute:
+      type: object
+      required:
+      - legs
+      - weight_name
+      - weight
+      - duration
+      - distance
+      - energy_wh
+      - ac_energy_wh
+      properties:
+        ac_energy_wh:
+          type: number
+          format: double
+          description: AC (wall) energy; 0 for a combustion car.
+        distance:
+          type: number
+          format: double
+        duration:
+          type: number
+          format: double
+        energy_wh:
+          type: number
+          format: double
+          description: DC energy at the battery (fuel energy for a combustion car), ecoroute's addition.
+        geometry:
+          oneOf:
+          - $ref: '#/components/schemas/OsrmGeometry'
+            description: Absent with `overview=false`.
+          - type: 'null'
+        legs:
+          type: array
+          items:
+            $ref: '#/components/schemas/OsrmLeg'
+        weight:
+          type: number
+          format: double
+          description: 'The objective''s value: Wh, s, m or money.'
+        weight_name:
+          type: string
+          description: 'The ranking objective: `energy`, `duration`, `distance` or `cost`.'
+    OsrmRouteResponse:
+      type: object
+      required:
+      - code
+      - routes
+      properties:
+        code:
+          type: string
+          description: '`Ok`.'
+        routes:
+          type: array
+          items:
+            $ref: '#/components/schemas/OsrmRoute'
+          description: |-
+            Best first by `objective` (default `energy`: the least-energy route comes first;
+            `objective=time` gives OSRM's own order, fastest first).
+        waypoints:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/OsrmWaypoint'
+    OsrmTableResponse:
+      type: object
+      description: |-
+        `durations[i][j]` from source `i` to destination `j` along the time-fastest path, `null`
+        where there is none; `distances` that path's length; `energies` (with
+        `annotations=energy`) the precomputed edge energy along it, in Wh.
+      required:
+      - code
+      properties:
+        code:
+          type: string
+        destinations:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/OsrmWaypoint'
+        distances:
+          type:
+          - array
+          - 'null'
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+        durations:
+          type:
+          - array
+          - 'null'
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+        energies:
+          type:
+          - array
+          - 'null'
+          items:
+            type: array
+            items:
+              type:
+              - number
+              - 'null'
+              format: double
+        sources:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/OsrmWaypoint'
+    OsrmWaypoint:
+      type: object
+      description: |-
+        A coordinate snapped to the road network. ecoroute issues no hints (`hint` is empty)
+        and knows no street names (`name` is empty).
+      required:
+      - hint
+      - location
+      - name
+      - distance
+      properties:
+        distance:
+          type: number
+          format: double
+          description: Metres from the input coordinate to `location`.
+        hint:
+          type: string
+        location:
+          type: array
+          items:
+            type: number
+            format: double
+          description: '`[lon, lat]` on the road.'
+        name:
           type: string
     PointGeometry:
       type: object
@@ -596,6 +1463,22 @@ components:
         description: Preset name or stored profile id
       - type: object
         description: Inline parameters, as `document` of GET /v1/vehicles/{id} or /v1/drivers/{id}
+    ProfileSample:
+      type: object
+      required:
+      - t_s
+      - s_m
+      - v_mps
+      properties:
+        s_m:
+          type: number
+          format: double
+        t_s:
+          type: number
+          format: double
+        v_mps:
+          type: number
+          format: double
     Readiness:
       type: object
       required:
@@ -612,6 +1495,299 @@ components:
         status:
           type: string
           description: '`ready`, or `not_ready` (with status 503) when the graph is empty or a backend fails.'
+    Route:
+      type: object
+      description: One ranked route.
+      required:
+      - rank
+      - kinds
+      - distance_m
+      - duration_s
+      - energy_wh
+      - ac_energy_wh
+      - wh_per_km
+      - stops_count
+      - corners_count
+      - corner_time_s
+      - corner_energy_wh
+      - savings_vs_fastest
+      - objective_cost
+      - legs
+      properties:
+        ac_energy_wh:
+          type: number
+          format: double
+          description: AC (wall) energy; 0 for a combustion car.
+        arrival_soc:
+          type:
+          - number
+          - 'null'
+          format: double
+        breakdown:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type: number
+            format: double
+          propertyNames:
+            type: string
+        corner_energy_wh:
+          type: number
+          format: double
+        corner_time_s:
+          type: number
+          format: double
+          description: Time and energy the corners add against the same drive without them.
+        corners:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/Corner'
+        corners_count:
+          type: integer
+          format: int64
+          minimum: 0
+        distance_m:
+          type: number
+          format: double
+        duration_s:
+          type: number
+          format: double
+        energy_wh:
+          type: number
+          format: double
+          description: DC energy at the battery (fuel energy for a combustion car).
+        fuel:
+          oneOf:
+          - $ref: '#/components/schemas/Fuel'
+          - type: 'null'
+        geometry:
+          oneOf:
+          - $ref: '#/components/schemas/Geometry'
+          - type: 'null'
+        kinds:
+          type: array
+          items:
+            type: string
+          description: 'The searches that found it: `fastest`, `shortest`, `energy`, `cost`, `alternative`.'
+        legs:
+          type: array
+          items:
+            $ref: '#/components/schemas/Leg'
+        objective_cost:
+          type: number
+          format: double
+          description: 'The objective''s value: Wh, s, m or money.'
+        rank:
+          type: integer
+          format: int32
+          description: 1 for the best by the objective.
+          minimum: 0
+        savings_vs_fastest:
+          $ref: '#/components/schemas/Savings'
+        speed_profile:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/ProfileSample'
+        stops:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/Stop'
+        stops_count:
+          type: number
+          format: double
+          description: Expected number of stops (signals weighted by their stop probability).
+        wh_per_km:
+          type: number
+          format: double
+    RoutesRequest:
+      type: object
+      description: A route request. Coordinates are `[lon, lat]`.
+      required:
+      - origin
+      - destination
+      properties:
+        alternatives:
+          type: integer
+          format: int32
+          description: Alternatives wanted besides the best route.
+          minimum: 0
+        departure_soc:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'State of charge at departure, 0 to 1 (default: the vehicle''s).'
+        destination:
+          type: array
+          items:
+            type: number
+            format: double
+        driver:
+          oneOf:
+          - $ref: '#/components/schemas/ProfileRef'
+            description: Preset name (default `typical`), stored profile id, or inline parameters.
+          - type: 'null'
+        include:
+          $ref: '#/components/schemas/IncludeSpec'
+        objective:
+          $ref: '#/components/schemas/ObjectiveName'
+        origin:
+          type: array
+          items:
+            type: number
+            format: double
+        signals:
+          $ref: '#/components/schemas/SignalsName'
+        snap_radius_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'How far a coordinate may be from a road (default: the server''s).'
+        stop_probability:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Stop probability at a signal under `expected` (default 0.5).
+        vehicle:
+          oneOf:
+          - $ref: '#/components/schemas/ProfileRef'
+            description: Preset name (default `volt-2013`), stored profile id, or inline parameters.
+          - type: 'null'
+        vias:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: Points to pass through in order (the drive stops at each).
+        weights:
+          oneOf:
+          - $ref: '#/components/schemas/CostWeights'
+          - type: 'null'
+      additionalProperties: false
+      example:
+        alternatives: 2
+        destination:
+        - 14.486
+        - 35.911
+        driver: typical
+        objective: energy
+        origin:
+        - 14.5035
+        - 35.8989
+        vehicle: volt-2013
+    RoutesResponse:
+      type: object
+      required:
+      - objective
+      - routes
+      - waypoints
+      properties:
+        objective:
+          $ref: '#/components/schemas/ObjectiveName'
+        routes:
+          type: array
+          items:
+            $ref: '#/components/schemas/Route'
+          description: Best first.
+        waypoints:
+          type: array
+          items:
+            $ref: '#/components/schemas/Waypoint'
+    Savings:
+      type: object
+      required:
+      - energy_wh
+      - duration_s
+      - energy_percent
+      properties:
+        duration_s:
+          type: number
+          format: double
+          description: 'Time saved against the fastest (negative: slower).'
+        energy_percent:
+          type: number
+          format: double
+        energy_wh:
+          type: number
+          format: double
+          description: 'Energy saved against the fastest candidate (negative: this route uses more).'
+    SegmentAnnotation:
+      type: object
+      required:
+      - distance_m
+      - duration_s
+      - speed_mps
+      properties:
+        distance_m:
+          type: number
+          format: double
+        duration_s:
+          type: number
+          format: double
+        speed_mps:
+          type: number
+          format: double
+    SignalsName:
+      type: string
+      description: How traffic signals are treated.
+      enum:
+      - worst
+      - best
+      - expected
+    Stop:
+      type: object
+      required:
+      - at_m
+      - location
+      - kind
+      - stop_probability
+      properties:
+        at_m:
+          type: number
+          format: double
+        kind:
+          type: string
+          description: '`stop`, `give_way`, `traffic_signals`, ... or `waypoint` (a via).'
+        location:
+          type: array
+          items:
+            type: number
+            format: double
+        stop_probability:
+          type: number
+          format: double
+    Waypoint:
+      type: object
+      description: Where an input coordinate landed on the road network.
+      required:
+      - input
+      - location
+      - distance_m
+      properties:
+        distance_m:
+          type: number
+          format: double
+        input:
+          type: array
+          items:
+            type: number
+            format: double
+        location:
+          type: array
+          items:
+            type: number
+            format: double
 tags:
 - name: native
   description: ecoroute's own JSON API

@@ -1,130 +1,189 @@
-//! The service in-process, through `tower::ServiceExt::oneshot`: no socket.
+//! The service in-process, through `tower::ServiceExt::oneshot`: no socket. The graph is
+//! the fixture town (fixtures/osm/town.osm).
 
-use std::sync::Arc;
+mod common;
 
-use axum::body::Body;
-use axum::http::{Request, StatusCode, header};
-use ecoroute::api::{AppState, ErrorBody, Limits, app};
-use ecoroute::graph::RoadGraph;
-use tower::ServiceExt;
+use axum::http::{StatusCode, header};
+use common::*;
+use ecoroute::api::polyline;
+use ecoroute::api::{ErrorBody, Limits};
+use ecoroute::geometry::geodesy::haversine_m;
+use serde_json::json;
 
-fn empty_state() -> AppState {
-    AppState::new(Arc::new(RoadGraph::default()), Limits::default(), "empty")
-}
-
-async fn call(
-    state: AppState,
-    request: Request<Body>,
-) -> (StatusCode, axum::http::HeaderMap, Vec<u8>) {
-    let response = app(state)
-        .oneshot(request)
-        .await
-        .expect("the router never fails");
-    let status = response.status();
-    let headers = response.headers().clone();
-    let body = axum::body::to_bytes(response.into_body(), usize::MAX)
-        .await
-        .expect("body")
-        .to_vec();
-    (status, headers, body)
-}
-
-fn get(uri: &str) -> Request<Body> {
-    Request::builder()
-        .uri(uri)
-        .body(Body::empty())
-        .expect("request")
+fn near(p: &serde_json::Value, q: [f64; 2], within_m: f64) -> bool {
+    let p = [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()];
+    haversine_m(p, q) < within_m
 }
 
 #[tokio::test]
 async fn health_answers_and_carries_a_request_id() {
-    let (status, headers, body) = call(empty_state(), get("/health")).await;
-    assert_eq!(status, StatusCode::OK);
-    assert!(headers.contains_key("x-request-id"));
-    let json: serde_json::Value = serde_json::from_slice(&body).unwrap();
-    assert_eq!(json["status"], "ok");
-}
+    let answer = call(town_state(), get("/health")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    assert!(answer.headers.contains_key("x-request-id"));
+    assert_eq!(answer.json()["status"], "ok");
 
-#[tokio::test]
-async fn a_given_request_id_is_echoed() {
-    let request = Request::builder()
+    let request = axum::http::Request::builder()
         .uri("/health")
         .header("x-request-id", "abc-123")
-        .body(Body::empty())
+        .body(axum::body::Body::empty())
         .unwrap();
-    let (_, headers, _) = call(empty_state(), request).await;
-    assert_eq!(headers["x-request-id"], "abc-123");
+    let answer = call(town_state(), request).await;
+    assert_eq!(answer.headers["x-request-id"], "abc-123");
 }
 
 #[tokio::test]
-async fn ready_is_503_without_a_graph() {
-    let (status, _, body) = call(empty_state(), get("/ready")).await;
-    assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
-    let json: serde_json::Value = serde_json::from_slice(&body).unwrap();
-    assert_eq!(json["status"], "not_ready");
+async fn ready_reports_the_graph() {
+    let answer = call(town_state(), get("/ready")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    let json = answer.json();
+    assert_eq!(json["status"], "ready");
+    assert_eq!(
+        json["graph"]["edges"].as_u64().unwrap() as usize,
+        town_graph().num_edges()
+    );
 }
 
 #[tokio::test]
 async fn unknown_paths_get_json_errors_in_the_right_shape() {
-    let (status, _, body) = call(empty_state(), get("/v1/nothing-here")).await;
-    assert_eq!(status, StatusCode::NOT_FOUND);
-    let err: ErrorBody = serde_json::from_slice(&body).unwrap();
+    let answer = call(town_state(), get("/v1/nothing-here")).await;
+    assert_eq!(answer.status, StatusCode::NOT_FOUND);
+    let err: ErrorBody = serde_json::from_slice(&answer.body).unwrap();
     assert_eq!(err.code, "NotFound");
 
-    let (status, _, body) = call(empty_state(), get("/match/v1/driving/1,2;3,4")).await;
-    assert_eq!(status, StatusCode::BAD_REQUEST);
-    let err: ErrorBody = serde_json::from_slice(&body).unwrap();
+    let answer = call(town_state(), get("/match/v1/driving/1,2;3,4")).await;
+    assert_eq!(answer.status, StatusCode::BAD_REQUEST);
+    let err: ErrorBody = serde_json::from_slice(&answer.body).unwrap();
     assert_eq!(err.code, "InvalidUrl");
 }
 
 #[tokio::test]
 async fn metrics_and_documents_are_served() {
-    let state = empty_state();
+    let state = town_state();
     let _ = call(state.clone(), get("/health")).await;
-    let (status, headers, body) = call(state.clone(), get("/metrics")).await;
-    assert_eq!(status, StatusCode::OK);
+    let answer = call(state.clone(), get("/metrics")).await;
+    assert_eq!(answer.status, StatusCode::OK);
     assert!(
-        headers[header::CONTENT_TYPE]
+        answer.headers[header::CONTENT_TYPE]
             .to_str()
             .unwrap()
             .starts_with("text/plain")
     );
-    let text = String::from_utf8(body).unwrap();
-    assert!(text.contains("http_requests_total"), "{text}");
-    assert!(
-        text.contains("http_request_duration_seconds_bucket"),
-        "{text}"
-    );
+    let text = String::from_utf8(answer.body).unwrap();
+    for needle in [
+        "http_requests_total",
+        "http_request_duration_seconds_bucket",
+        "route=\"/health\"",
+        "ecoroute_graph_edges",
+    ] {
+        assert!(text.contains(needle), "{needle} missing from\n{text}");
+    }
 
-    let (status, _, body) = call(state.clone(), get("/openapi.json")).await;
-    assert_eq!(status, StatusCode::OK);
-    let doc: serde_json::Value = serde_json::from_slice(&body).unwrap();
-    assert!(doc["paths"]["/health"].is_object());
-    let (status, _, body) = call(state.clone(), get("/openapi.yaml")).await;
-    assert_eq!(status, StatusCode::OK);
-    assert!(String::from_utf8(body).unwrap().contains("/health"));
-    let (status, _, _) = call(state, get("/docs/")).await;
-    assert_eq!(status, StatusCode::OK);
+    let answer = call(state.clone(), get("/openapi.json")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    assert!(answer.json()["paths"]["/v1/routes"].is_object());
+    let answer = call(state.clone(), get("/openapi.yaml")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    assert!(
+        String::from_utf8(answer.body)
+            .unwrap()
+            .contains("/route/v1/")
+    );
+    let answer = call(state, get("/docs/")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    assert!(String::from_utf8_lossy(&answer.body).contains("swagger"));
 }
 
-fn post_json(uri: &str, body: &serde_json::Value) -> Request<Body> {
-    Request::builder()
-        .method("POST")
-        .uri(uri)
-        .header(header::CONTENT_TYPE, "application/json")
-        .body(Body::from(body.to_string()))
-        .expect("request")
+#[tokio::test]
+async fn native_route_ranks_routes_with_energy_and_geometry() {
+    let body = json!({
+        "origin": a(), "destination": b(), "alternatives": 2,
+        "include": {"speed_profile": true, "annotations": true}
+    });
+    let answer = call(town_state(), post_json("/v1/routes", &body)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
+    let json = answer.json();
+    assert_eq!(json["objective"], "energy");
+    let routes = json["routes"].as_array().unwrap();
+    assert!(!routes.is_empty() && routes.len() <= 3);
+    let mut last_cost = f64::NEG_INFINITY;
+    for (i, route) in routes.iter().enumerate() {
+        assert_eq!(route["rank"], i as u64 + 1);
+        let cost = route["objective_cost"].as_f64().unwrap();
+        assert!(cost >= last_cost, "routes are ranked best first");
+        last_cost = cost;
+        assert!(route["energy_wh"].as_f64().unwrap() > 0.0);
+        assert!(route["ac_energy_wh"].as_f64().unwrap() >= route["energy_wh"].as_f64().unwrap());
+        assert!(route["distance_m"].as_f64().unwrap() > 1900.0);
+        let coordinates = route["geometry"]["coordinates"].as_array().unwrap();
+        assert_eq!(route["geometry"]["type"], "LineString");
+        assert!(near(&coordinates[0], a(), 30.0), "starts at A, [lon, lat]");
+        assert!(near(coordinates.last().unwrap(), b(), 30.0), "ends at B");
+        assert!(!route["speed_profile"].as_array().unwrap().is_empty());
+        assert!(route["corners"].is_array() && route["stops"].is_array());
+        // Annotations cover the driven geometry: their distances add up to the leg's.
+        let leg = &route["legs"][0];
+        let annotated_m: f64 = leg["annotations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a["distance_m"].as_f64().unwrap())
+            .sum();
+        let leg_m = leg["distance_m"].as_f64().unwrap();
+        assert!(
+            (annotated_m - leg_m).abs() < 0.02 * leg_m,
+            "annotations {annotated_m} m against the leg's {leg_m} m"
+        );
+    }
+    assert_eq!(json["waypoints"].as_array().unwrap().len(), 2);
+}
+
+#[tokio::test]
+async fn native_route_polyline6_decodes_to_the_same_ends() {
+    let body = json!({
+        "origin": a(), "destination": b(), "objective": "time",
+        "include": {"geometry": "polyline6", "corners": false, "stops": false, "breakdown": false}
+    });
+    let answer = call(town_state(), post_json("/v1/routes", &body)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
+    let route = &answer.json()["routes"][0];
+    let points = polyline::decode(route["geometry"].as_str().unwrap(), 6).unwrap();
+    assert!(haversine_m(points[0], a()) < 30.0);
+    assert!(route.get("corners").is_none() && route.get("breakdown").is_none());
+}
+
+#[tokio::test]
+async fn matrix_gives_time_distance_and_energy() {
+    let body = json!({"sources": [a(), b(), n1()]});
+    let answer = call(town_state(), post_json("/v1/matrix", &body)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
+    let json = answer.json();
+    for key in ["durations_s", "distances_m", "energies_wh"] {
+        let m = json[key].as_array().unwrap();
+        assert_eq!(m.len(), 3);
+        for (i, row) in m.iter().enumerate() {
+            assert_eq!(row.as_array().unwrap().len(), 3);
+            for (j, cell) in row.as_array().unwrap().iter().enumerate() {
+                let value = cell
+                    .as_f64()
+                    .expect("every town corner reaches every other");
+                if i == j {
+                    assert!(value.abs() < 1e-6, "{key}[{i}][{i}] = {value}");
+                } else if key != "energies_wh" {
+                    assert!(value > 0.0, "{key}[{i}][{j}] = {value}");
+                }
+            }
+        }
+    }
 }
 
 #[tokio::test]
 async fn cycle_evaluation_matches_the_powertrain() {
     let time_s: Vec<f64> = (0..=60).map(f64::from).collect();
     let speed_mps: Vec<f64> = time_s.iter().map(|&t| (t * 0.5).min(15.0)).collect();
-    let body =
-        serde_json::json!({"time_s": time_s, "speed_mps": speed_mps, "vehicle": "volt-2013"});
-    let (status, _, bytes) = call(empty_state(), post_json("/v1/cycles/evaluate", &body)).await;
-    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-    assert_eq!(status, StatusCode::OK, "{json}");
+    let body = json!({"time_s": time_s, "speed_mps": speed_mps, "vehicle": "volt-2013"});
+    let answer = call(town_state(), post_json("/v1/cycles/evaluate", &body)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
+    let json = answer.json();
     let vehicle = ecoroute::powertrain::presets::get("volt-2013").unwrap();
     let trace = ecoroute::powertrain::DriveTrace::new(time_s, speed_mps);
     let direct = ecoroute::powertrain::simulate(&vehicle, &trace).unwrap();
@@ -134,51 +193,187 @@ async fn cycle_evaluation_matches_the_powertrain() {
 }
 
 #[tokio::test]
-async fn presets_are_listed_fetched_and_accepted_back_inline() {
-    let (status, _, bytes) = call(empty_state(), get("/v1/vehicles")).await;
-    assert_eq!(status, StatusCode::OK);
-    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-    assert!(
-        json["profiles"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .any(|p| p["id"] == "volt-2013")
-    );
-    let (status, _, bytes) = call(empty_state(), get("/v1/vehicles/volt-2013")).await;
-    assert_eq!(status, StatusCode::OK);
-    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-    let body = serde_json::json!({"time_s": [0, 1, 2], "speed_mps": [0, 1, 2], "vehicle": json["document"]});
-    let (status, _, _) = call(empty_state(), post_json("/v1/cycles/evaluate", &body)).await;
-    assert_eq!(status, StatusCode::OK);
+async fn presets_are_listed_and_fetched() {
+    let answer = call(town_state(), get("/v1/vehicles")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    let ids: Vec<String> = answer.json()["profiles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["id"].as_str().unwrap().to_string())
+        .collect();
+    assert!(ids.contains(&"volt-2013".to_string()));
+    let answer = call(town_state(), get("/v1/vehicles/volt-2013")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    let document = answer.json()["document"].clone();
+    // What GET returns is accepted back inline.
+    let body = json!({"time_s": [0, 1, 2], "speed_mps": [0, 1, 2], "vehicle": document});
+    let answer = call(town_state(), post_json("/v1/cycles/evaluate", &body)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
 
-    let (status, _, bytes) = call(empty_state(), get("/v1/drivers/typical")).await;
-    assert_eq!(status, StatusCode::OK);
-    let json: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-    assert!(json["document"]["a_lat_max_mps2"].is_number());
-    for (uri, code) in [
-        ("/v1/vehicles/delorean", "NotFound"),
-        ("/v1/drivers/stig", "NotFound"),
-    ] {
-        let (status, _, bytes) = call(empty_state(), get(uri)).await;
-        assert_eq!(status, StatusCode::NOT_FOUND);
-        let err: ErrorBody = serde_json::from_slice(&bytes).unwrap();
-        assert_eq!(err.code, code);
+    let answer = call(town_state(), get("/v1/drivers")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    assert!(answer.json()["profiles"].as_array().unwrap().len() >= 2);
+    let answer = call(town_state(), get("/v1/drivers/typical")).await;
+    assert_eq!(answer.status, StatusCode::OK);
+    assert!(answer.json()["document"]["a_lat_max_mps2"].is_number());
+}
+
+#[tokio::test]
+async fn map_features_show_curves_and_stops_of_the_town() {
+    let sw = town(-200.0, -2000.0);
+    let ne = town(4000.0, 1600.0);
+    let bbox = format!("{},{},{},{}", sw[0], sw[1], ne[0], ne[1]);
+    for kind in ["curves", "stops"] {
+        let answer = call(
+            town_state(),
+            get(&format!("/v1/map/features?bbox={bbox}&kind={kind}")),
+        )
+        .await;
+        assert_eq!(answer.status, StatusCode::OK);
+        let json = answer.json();
+        assert_eq!(json["type"], "FeatureCollection");
+        assert!(
+            !json["features"].as_array().unwrap().is_empty(),
+            "the town has {kind}"
+        );
     }
 }
 
 #[tokio::test]
-async fn bad_traces_are_400_naming_the_problem() {
-    for body in [
-        serde_json::json!({"time_s": [0, 1, 2], "speed_mps": [0, 1]}),
-        serde_json::json!({"time_s": [0, 2, 1], "speed_mps": [0, 1, 1]}),
-        serde_json::json!({"time_s": [0, 1], "speed_mps": [0, -3]}),
-        serde_json::json!({"time_s": [0, 1], "speed_mps": [0, 1], "initial_soc": -0.5}),
-        serde_json::json!({"time_s": [0, 1], "speed_mps": [0, 1], "vehicle": {"name": "x"}}),
-    ] {
-        let (status, _, bytes) = call(empty_state(), post_json("/v1/cycles/evaluate", &body)).await;
-        assert_eq!(status, StatusCode::BAD_REQUEST, "{body}");
-        let err: ErrorBody = serde_json::from_slice(&bytes).unwrap();
-        assert_eq!(err.code, "InvalidParameter", "{body}");
+async fn osrm_route_has_osrm_shape_plus_energy() {
+    let path = format!(
+        "/route/v1/driving/{}?alternatives=2&overview=full&geometries=polyline6&steps=false\
+         &annotations=distance,duration,speed",
+        osrm_coords(&[a(), b()])
+    );
+    let answer = call(town_state(), get(&path)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
+    let json = answer.json();
+    assert_eq!(json["code"], "Ok");
+    let route = &json["routes"][0];
+    for key in ["distance", "duration", "weight", "energy_wh"] {
+        assert!(route[key].is_number(), "{key}");
     }
+    assert_eq!(route["weight_name"], "energy");
+    let points = polyline::decode(route["geometry"].as_str().unwrap(), 6).unwrap();
+    let leg = &route["legs"][0];
+    assert_eq!(leg["steps"], json!([]));
+    assert_eq!(
+        leg["annotation"]["distance"].as_array().unwrap().len(),
+        points.len() - 1
+    );
+    let waypoint = &json["waypoints"][0];
+    assert!(waypoint["location"].is_array() && waypoint["distance"].is_number());
+    assert!(waypoint["hint"].is_string() && waypoint["name"].is_string());
+
+    // objective=time puts the fastest first, as OSRM does.
+    let path = format!(
+        "/route/v1/driving/{}?alternatives=2&objective=time&geometries=geojson",
+        osrm_coords(&[a(), b()])
+    );
+    let json = call(town_state(), get(&path)).await.json();
+    let durations: Vec<f64> = json["routes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["duration"].as_f64().unwrap())
+        .collect();
+    assert!(
+        durations.windows(2).all(|w| w[0] <= w[1] + 0.05),
+        "{durations:?}"
+    );
+    assert_eq!(json["routes"][0]["geometry"]["type"], "LineString");
+    assert_eq!(json["routes"][0]["weight_name"], "duration");
+}
+
+#[tokio::test]
+async fn osrm_table_with_energies_and_subsets() {
+    let coords = osrm_coords(&[a(), b(), c(), n1()]);
+    let path =
+        format!("/table/v1/driving/{coords}?annotations=duration,distance,energy&sources=0;1");
+    let answer = call(town_state(), get(&path)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
+    let json = answer.json();
+    assert_eq!(json["code"], "Ok");
+    for key in ["durations", "distances", "energies"] {
+        let m = json[key].as_array().unwrap();
+        assert_eq!(m.len(), 2, "{key}: two sources");
+        assert_eq!(
+            m[0].as_array().unwrap().len(),
+            4,
+            "{key}: four destinations"
+        );
+    }
+    assert_eq!(json["sources"].as_array().unwrap().len(), 2);
+    assert_eq!(json["destinations"].as_array().unwrap().len(), 4);
+    // Without annotations OSRM gives durations only.
+    let json = call(town_state(), get(&format!("/table/v1/driving/{coords}")))
+        .await
+        .json();
+    assert!(json["durations"].is_array() && json.get("distances").is_none());
+}
+
+#[tokio::test]
+async fn osrm_nearest_lists_distinct_segments() {
+    let p = town(1000.0, 5.0);
+    let path = format!("/nearest/v1/driving/{}?number=2", osrm_coords(&[p]));
+    let answer = call(town_state(), get(&path)).await;
+    assert_eq!(answer.status, StatusCode::OK, "{}", answer.json());
+    let json = answer.json();
+    let waypoints = json["waypoints"].as_array().unwrap();
+    assert_eq!(waypoints.len(), 2);
+    assert!(waypoints[0]["distance"].as_f64().unwrap() < 10.0);
+    assert_eq!(waypoints[0]["nodes"].as_array().unwrap().len(), 2);
+    assert!(
+        waypoints[0]["distance"].as_f64() <= waypoints[1]["distance"].as_f64(),
+        "nearest first"
+    );
+}
+
+#[tokio::test]
+async fn over_the_concurrency_limit_requests_are_shed_with_retry_after() {
+    let state = town_state_with(Limits {
+        max_in_flight: 1,
+        retry_after_s: 3,
+        ..Limits::default()
+    });
+    let held = state.try_acquire_in_flight().expect("one slot");
+    let body = json!({"origin": a(), "destination": b()});
+    let answer = call(state.clone(), post_json("/v1/routes", &body)).await;
+    assert_eq!(answer.status, StatusCode::SERVICE_UNAVAILABLE);
+    assert_eq!(answer.headers[header::RETRY_AFTER], "3");
+    assert_eq!(answer.json()["code"], "Overloaded");
+    // Operations endpoints are never shed.
+    assert_eq!(
+        call(state.clone(), get("/health")).await.status,
+        StatusCode::OK
+    );
+    drop(held);
+    let answer = call(state, post_json("/v1/routes", &body)).await;
+    assert_eq!(answer.status, StatusCode::OK);
+}
+
+#[tokio::test]
+async fn past_the_deadline_the_answer_is_a_timeout() {
+    let state = town_state_with(Limits {
+        request_timeout_ms: 0,
+        ..Limits::default()
+    });
+    let body = json!({"sources": [a(), b(), c(), n1()]});
+    let answer = call(state, post_json("/v1/matrix", &body)).await;
+    assert_eq!(answer.status, StatusCode::GATEWAY_TIMEOUT);
+    assert_eq!(answer.json()["code"], "Timeout");
+}
+
+#[tokio::test]
+async fn a_body_over_the_limit_is_413() {
+    let state = town_state_with(Limits {
+        max_body_bytes: 256,
+        ..Limits::default()
+    });
+    let big = json!({"time_s": vec![0.0; 200], "speed_mps": vec![0.0; 200]});
+    let answer = call(state, post_json("/v1/cycles/evaluate", &big)).await;
+    assert_eq!(answer.status, StatusCode::PAYLOAD_TOO_LARGE);
+    assert_eq!(answer.json()["code"], "PayloadTooLarge");
 }

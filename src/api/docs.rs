@@ -9,7 +9,7 @@ use utoipa::OpenApi;
 use utoipa_swagger_ui::SwaggerUi;
 
 use super::state::AppState;
-use super::{error, native, ops};
+use super::{error, native, ops, osrm};
 
 #[derive(OpenApi)]
 #[openapi(
@@ -24,12 +24,17 @@ use super::{error, native, ops};
         ops::health,
         ops::ready,
         ops::metrics_text,
+        native::routes::post_routes,
+        native::matrix::post_matrix,
         native::cycles::evaluate_cycle,
         native::profiles::list_vehicles,
         native::profiles::get_vehicle,
         native::profiles::list_drivers,
         native::profiles::get_driver,
         native::features::map_features,
+        osrm::route::osrm_route,
+        osrm::table::osrm_table,
+        osrm::nearest::osrm_nearest,
     ),
     components(schemas(error::ErrorBody)),
     tags(

@@ -9,6 +9,7 @@ use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
 use super::error::ApiError;
 use crate::graph::RoadGraph;
+use crate::routing::{RouteEngine, RoutingError};
 
 /// Limits that keep one request from taking the server down. Every one is a `serve` flag.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +107,8 @@ pub struct InFlightPermit(#[allow(dead_code)] Arc<OwnedSemaphorePermit>);
 #[derive(Clone)]
 pub struct AppState {
     pub graph: Arc<RoadGraph>,
+    /// Routes and matrices on `graph`.
+    pub engine: Arc<RouteEngine>,
     pub limits: Arc<Limits>,
     /// Where the graph came from (file path or `fixture`), shown by `/ready`.
     pub graph_source: Arc<str>,
@@ -115,16 +118,23 @@ pub struct AppState {
 }
 
 impl AppState {
-    pub fn new(graph: Arc<RoadGraph>, limits: Limits, graph_source: impl Into<Arc<str>>) -> Self {
+    /// Prepares routing on `graph` (the engine's checks, snapping index and turn table).
+    pub fn new(
+        graph: Arc<RoadGraph>,
+        limits: Limits,
+        graph_source: impl Into<Arc<str>>,
+    ) -> Result<Self, RoutingError> {
         let permits = limits.max_in_flight.max(1);
-        Self {
+        let engine = Arc::new(RouteEngine::new(Arc::clone(&graph))?);
+        Ok(Self {
             graph,
+            engine,
             limits: Arc::new(limits),
             graph_source: graph_source.into(),
             readiness: Arc::from(Vec::new()),
             profiles: None,
             in_flight: Arc::new(Semaphore::new(permits)),
-        }
+        })
     }
 
     /// Adds a backend that `/ready` checks (the persistence layer adds its database).

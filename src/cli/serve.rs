@@ -184,7 +184,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         load_s = started.elapsed().as_secs_f64(),
         "graph loaded"
     );
-    let state = AppState::new(Arc::new(graph), limits, source);
+    let state = AppState::new(Arc::new(graph), limits, source)
+        .map_err(|err| anyhow::anyhow!("cannot prepare routing: {err}"))?;
     runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind(args.bind)
             .await

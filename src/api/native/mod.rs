@@ -2,7 +2,9 @@
 
 pub mod cycles;
 pub mod features;
+pub mod matrix;
 pub mod profiles;
+pub mod routes;
 
 use axum::Router;
 use axum::routing::{get, post};
@@ -11,6 +13,8 @@ use super::state::AppState;
 
 pub fn routes() -> Router<AppState> {
     Router::new()
+        .route("/v1/routes", post(routes::post_routes))
+        .route("/v1/matrix", post(matrix::post_matrix))
         .route("/v1/cycles/evaluate", post(cycles::evaluate_cycle))
         .route("/v1/vehicles", get(profiles::list_vehicles))
         .route("/v1/vehicles/{id}", get(profiles::get_vehicle))

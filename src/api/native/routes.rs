@@ -1,0 +1,582 @@
+//! `POST /v1/routes`: ranked routes with their energy, time and events.
+
+use std::collections::BTreeMap;
+
+use axum::extract::State;
+use axum::{Extension, Json};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::profiles::{ProfileRef, resolve_driver, resolve_vehicle};
+use crate::api::coords::check_lonlat;
+use crate::api::error::{ApiError, ErrorBody};
+use crate::api::extract::ApiJson;
+use crate::api::polyline;
+use crate::api::state::{AppState, Caller, InFlightPermit, Limits};
+use crate::routing::{self, RouteRequest, RoutingError};
+
+/// What "best" means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectiveName {
+    /// Least DC energy (fuel energy for a combustion car).
+    #[default]
+    Energy,
+    Time,
+    Distance,
+    /// Money: energy at `weights.price_per_kwh` (AC, wall energy) or per litre of fuel,
+    /// plus time at `weights.value_of_time_per_hour`.
+    Cost,
+}
+
+/// Weights of the `cost` objective; required with it.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CostWeights {
+    #[serde(default)]
+    pub price_per_kwh: f64,
+    #[serde(default)]
+    pub price_per_litre: f64,
+    #[serde(default)]
+    pub value_of_time_per_hour: f64,
+}
+
+/// How traffic signals are treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SignalsName {
+    /// Every signal is red.
+    Worst,
+    /// Every signal is green.
+    Best,
+    /// Each signal stops the car with `stop_probability` (default 0.5).
+    #[default]
+    Expected,
+}
+
+/// How the route geometry is returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GeometryFormat {
+    /// A GeoJSON LineString.
+    #[default]
+    Geojson,
+    /// An encoded polyline with 6 decimals (OSRM's `polyline6`).
+    Polyline6,
+    /// No geometry.
+    None,
+}
+
+/// What to include in each route.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct IncludeSpec {
+    pub geometry: GeometryFormat,
+    /// Per-segment distance, duration and speed in each leg.
+    pub annotations: bool,
+    /// Samples (t, s, v) of the synthesized speed profile.
+    pub speed_profile: bool,
+    /// The corners with their positions, angles, radii and speeds.
+    pub corners: bool,
+    /// The stops with their positions, kinds and probabilities.
+    pub stops: bool,
+    /// DC energy by cause.
+    pub breakdown: bool,
+}
+
+impl Default for IncludeSpec {
+    fn default() -> Self {
+        Self {
+            geometry: GeometryFormat::Geojson,
+            annotations: false,
+            speed_profile: false,
+            corners: true,
+            stops: true,
+            breakdown: true,
+        }
+    }
+}
+
+/// A route request. Coordinates are `[lon, lat]`.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "origin": [14.5035, 35.8989], "destination": [14.4860, 35.9110],
+    "vehicle": "volt-2013", "driver": "typical", "objective": "energy", "alternatives": 2
+}))]
+pub struct RoutesRequest {
+    #[schema(value_type = Vec<f64>)]
+    pub origin: [f64; 2],
+    #[schema(value_type = Vec<f64>)]
+    pub destination: [f64; 2],
+    /// Points to pass through in order (the drive stops at each).
+    #[serde(default)]
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub vias: Vec<[f64; 2]>,
+    /// Preset name (default `volt-2013`), stored profile id, or inline parameters.
+    #[serde(default)]
+    pub vehicle: Option<ProfileRef>,
+    /// Preset name (default `typical`), stored profile id, or inline parameters.
+    #[serde(default)]
+    pub driver: Option<ProfileRef>,
+    #[serde(default)]
+    pub objective: ObjectiveName,
+    #[serde(default)]
+    pub weights: Option<CostWeights>,
+    /// Alternatives wanted besides the best route.
+    #[serde(default)]
+    pub alternatives: u32,
+    #[serde(default)]
+    pub signals: SignalsName,
+    /// Stop probability at a signal under `expected` (default 0.5).
+    #[serde(default)]
+    pub stop_probability: Option<f64>,
+    /// State of charge at departure, 0 to 1 (default: the vehicle's).
+    #[serde(default)]
+    pub departure_soc: Option<f64>,
+    /// How far a coordinate may be from a road (default: the server's).
+    #[serde(default)]
+    pub snap_radius_m: Option<f64>,
+    #[serde(default)]
+    pub include: IncludeSpec,
+}
+
+/// A GeoJSON LineString of `[lon, lat]` points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct LineString {
+    /// Always `LineString`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub coordinates: Vec<[f64; 2]>,
+}
+
+impl LineString {
+    pub fn new(coordinates: Vec<[f64; 2]>) -> Self {
+        Self {
+            kind: "LineString".to_string(),
+            coordinates,
+        }
+    }
+}
+
+/// A route geometry: a GeoJSON LineString, or a `polyline6` string.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum Geometry {
+    GeoJson(LineString),
+    Encoded(String),
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Fuel {
+    pub litres: f64,
+    pub co2_kg: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Savings {
+    /// Energy saved against the fastest candidate (negative: this route uses more).
+    pub energy_wh: f64,
+    /// Time saved against the fastest (negative: slower).
+    pub duration_s: f64,
+    pub energy_percent: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SegmentAnnotation {
+    pub distance_m: f64,
+    pub duration_s: f64,
+    pub speed_mps: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Leg {
+    pub distance_m: f64,
+    pub duration_s: f64,
+    pub energy_wh: f64,
+    /// One per geometry segment, with `include.annotations`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub annotations: Option<Vec<SegmentAnnotation>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Corner {
+    /// Metres from the route's start.
+    pub at_m: f64,
+    #[schema(value_type = Vec<f64>)]
+    pub location: [f64; 2],
+    /// Signed heading change: positive left, negative right.
+    pub angle_deg: f64,
+    pub radius_m: f64,
+    pub speed_mps: f64,
+    /// `intersection` (a turn) or `curve` (along a road).
+    pub source: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Stop {
+    pub at_m: f64,
+    #[schema(value_type = Vec<f64>)]
+    pub location: [f64; 2],
+    /// `stop`, `give_way`, `traffic_signals`, ... or `waypoint` (a via).
+    pub kind: String,
+    pub stop_probability: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ProfileSample {
+    pub t_s: f64,
+    pub s_m: f64,
+    pub v_mps: f64,
+}
+
+/// One ranked route.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Route {
+    /// 1 for the best by the objective.
+    pub rank: u32,
+    /// The searches that found it: `fastest`, `shortest`, `energy`, `cost`, `alternative`.
+    pub kinds: Vec<String>,
+    pub distance_m: f64,
+    pub duration_s: f64,
+    /// DC energy at the battery (fuel energy for a combustion car).
+    pub energy_wh: f64,
+    /// AC (wall) energy; 0 for a combustion car.
+    pub ac_energy_wh: f64,
+    pub wh_per_km: f64,
+    pub fuel: Option<Fuel>,
+    pub arrival_soc: Option<f64>,
+    /// Expected number of stops (signals weighted by their stop probability).
+    pub stops_count: f64,
+    pub corners_count: u64,
+    /// Time and energy the corners add against the same drive without them.
+    pub corner_time_s: f64,
+    pub corner_energy_wh: f64,
+    pub savings_vs_fastest: Savings,
+    /// The objective's value: Wh, s, m or money.
+    pub objective_cost: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub breakdown: Option<BTreeMap<String, f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geometry: Option<Geometry>,
+    pub legs: Vec<Leg>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corners: Option<Vec<Corner>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stops: Option<Vec<Stop>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_profile: Option<Vec<ProfileSample>>,
+}
+
+/// Where an input coordinate landed on the road network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Waypoint {
+    #[schema(value_type = Vec<f64>)]
+    pub input: [f64; 2],
+    #[schema(value_type = Vec<f64>)]
+    pub location: [f64; 2],
+    pub distance_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct RoutesResponse {
+    pub objective: ObjectiveName,
+    /// Best first.
+    pub routes: Vec<Route>,
+    pub waypoints: Vec<Waypoint>,
+}
+
+/// Maps routing's errors onto statuses: bad input 400, nothing to snap or no path 422.
+pub fn routing_error(err: RoutingError) -> ApiError {
+    use RoutingError as E;
+    let message = err.to_string();
+    match err {
+        E::InvalidCoordinate { .. } => ApiError::invalid_coordinate(message),
+        E::NoSegment { .. } => ApiError::no_segment(message),
+        E::Unreachable { .. } | E::IdenticalWaypoints { .. } => ApiError::no_route(message),
+        E::TooFewWaypoints { .. } | E::InvalidParameter { .. } => {
+            ApiError::invalid_parameter(message)
+        }
+        E::TooManyAlternatives { .. } | E::TooManyVias { .. } | E::MatrixTooBig { .. } => {
+            ApiError::too_big(message)
+        }
+        E::InvalidGraph { .. } | E::Scoring { .. } => {
+            tracing::error!(error = %message, "routing failed");
+            ApiError::internal(message)
+        }
+    }
+}
+
+pub fn check_snap_radius(limits: &Limits, snap_radius_m: Option<f64>) -> Result<f64, ApiError> {
+    match snap_radius_m {
+        None => Ok(limits.default_snap_radius_m),
+        Some(r) if r.is_finite() && r > 0.0 && r <= limits.max_snap_radius_m => Ok(r),
+        Some(r) => Err(ApiError::invalid_parameter(format!(
+            "snap_radius_m: {r} is not in (0, {}]",
+            limits.max_snap_radius_m
+        ))),
+    }
+}
+
+fn check_fraction(field: &str, value: Option<f64>) -> Result<Option<f64>, ApiError> {
+    match value {
+        Some(v) if !(v.is_finite() && (0.0..=1.0).contains(&v)) => Err(
+            ApiError::invalid_parameter(format!("{field}: {v} is not between 0 and 1")),
+        ),
+        other => Ok(other),
+    }
+}
+
+pub fn objective(
+    name: ObjectiveName,
+    weights: Option<CostWeights>,
+) -> Result<routing::Objective, ApiError> {
+    Ok(match name {
+        ObjectiveName::Energy => routing::Objective::Energy,
+        ObjectiveName::Time => routing::Objective::Time,
+        ObjectiveName::Distance => routing::Objective::Distance,
+        ObjectiveName::Cost => {
+            let w = weights.ok_or_else(|| {
+                ApiError::invalid_parameter(
+                    "weights: required with objective `cost` (price_per_kwh, price_per_litre, value_of_time_per_hour)",
+                )
+            })?;
+            for (field, value) in [
+                ("weights.price_per_kwh", w.price_per_kwh),
+                ("weights.price_per_litre", w.price_per_litre),
+                ("weights.value_of_time_per_hour", w.value_of_time_per_hour),
+            ] {
+                if !(value.is_finite() && value >= 0.0) {
+                    return Err(ApiError::invalid_parameter(format!(
+                        "{field}: {value} must be a non-negative number"
+                    )));
+                }
+            }
+            routing::Objective::Cost {
+                price_per_kwh: w.price_per_kwh,
+                price_per_litre: w.price_per_litre,
+                value_of_time_per_hour: w.value_of_time_per_hour,
+            }
+        }
+    })
+}
+
+pub fn signal_policy(
+    name: SignalsName,
+    stop_probability: Option<f64>,
+) -> Result<routing::SignalPolicy, ApiError> {
+    let p = check_fraction("stop_probability", stop_probability)?;
+    Ok(match name {
+        SignalsName::Worst => routing::SignalPolicy::Worst,
+        SignalsName::Best => routing::SignalPolicy::Best,
+        SignalsName::Expected => routing::SignalPolicy::Expected {
+            stop_probability: p.unwrap_or(0.5),
+        },
+    })
+}
+
+/// Checks a native request and turns it into routing's.
+async fn build_request(
+    state: &AppState,
+    caller: &Caller,
+    body: &RoutesRequest,
+) -> Result<RouteRequest, ApiError> {
+    let limits = &state.limits;
+    let mut waypoints = Vec::with_capacity(body.vias.len() + 2);
+    waypoints.push(check_lonlat("origin", body.origin)?);
+    if body.vias.len() > limits.max_vias {
+        return Err(ApiError::too_big(format!(
+            "vias: {} given, at most {} are allowed",
+            body.vias.len(),
+            limits.max_vias
+        )));
+    }
+    for (i, &via) in body.vias.iter().enumerate() {
+        waypoints.push(check_lonlat(&format!("vias[{i}]"), via)?);
+    }
+    waypoints.push(check_lonlat("destination", body.destination)?);
+    let alternatives = body.alternatives as usize;
+    if alternatives > limits.max_alternatives {
+        return Err(ApiError::too_big(format!(
+            "alternatives: {alternatives} asked, at most {} are allowed",
+            limits.max_alternatives
+        )));
+    }
+    let vehicle = resolve_vehicle(state, caller, "vehicle", body.vehicle.as_ref()).await?;
+    let driver = resolve_driver(state, caller, "driver", body.driver.as_ref()).await?;
+    let mut request = RouteRequest::new(waypoints, vehicle, driver);
+    request.objective = objective(body.objective, body.weights)?;
+    request.alternatives = alternatives;
+    request.signals = signal_policy(body.signals, body.stop_probability)?;
+    request.departure_soc = check_fraction("departure_soc", body.departure_soc)?;
+    request.snap_radius_m = check_snap_radius(limits, body.snap_radius_m)?;
+    request.include = routing::Include {
+        geometry: body.include.geometry != GeometryFormat::None,
+        annotations: body.include.annotations,
+        events: body.include.corners || body.include.stops,
+        speed_profile: body.include.speed_profile,
+        breakdown: body.include.breakdown,
+    };
+    Ok(request)
+}
+
+fn kind_name(kind: routing::CandidateKind) -> String {
+    use routing::CandidateKind as K;
+    match kind {
+        K::Fastest => "fastest",
+        K::Shortest => "shortest",
+        K::Energy => "energy",
+        K::Cost => "cost",
+        K::Alternative => "alternative",
+    }
+    .to_string()
+}
+
+fn stop_kind_name(kind: routing::StopKind) -> String {
+    match kind {
+        routing::StopKind::Control(control) => control.name().to_string(),
+        routing::StopKind::Waypoint => "waypoint".to_string(),
+    }
+}
+
+fn to_route(rank: usize, route: routing::ScoredRoute, include: &IncludeSpec) -> Route {
+    let geometry = match include.geometry {
+        GeometryFormat::Geojson => Some(Geometry::GeoJson(LineString::new(route.geometry))),
+        GeometryFormat::Polyline6 => Some(Geometry::Encoded(polyline::encode(&route.geometry, 6))),
+        GeometryFormat::None => None,
+    };
+    Route {
+        rank: rank as u32 + 1,
+        kinds: route.kinds.into_iter().map(kind_name).collect(),
+        distance_m: route.distance_m,
+        duration_s: route.duration_s,
+        energy_wh: route.energy_wh,
+        ac_energy_wh: route.ac_energy_wh,
+        wh_per_km: route.wh_per_km,
+        fuel: route.fuel.map(|f| Fuel {
+            litres: f.litres,
+            co2_kg: f.co2_kg,
+        }),
+        arrival_soc: route.arrival_soc,
+        stops_count: route.stops_count,
+        corners_count: route.corners_count as u64,
+        corner_time_s: route.corner_time_s,
+        corner_energy_wh: route.corner_energy_wh,
+        savings_vs_fastest: Savings {
+            energy_wh: route.savings_vs_fastest.energy_wh,
+            duration_s: route.savings_vs_fastest.duration_s,
+            energy_percent: route.savings_vs_fastest.energy_percent,
+        },
+        objective_cost: route.objective_cost,
+        breakdown: include.breakdown.then_some(route.breakdown),
+        geometry,
+        legs: route
+            .legs
+            .into_iter()
+            .map(|leg| Leg {
+                distance_m: leg.distance_m,
+                duration_s: leg.duration_s,
+                energy_wh: leg.energy_wh,
+                annotations: include.annotations.then(|| {
+                    leg.annotations
+                        .iter()
+                        .map(|a| SegmentAnnotation {
+                            distance_m: a.distance_m,
+                            duration_s: a.duration_s,
+                            speed_mps: a.speed_mps,
+                        })
+                        .collect()
+                }),
+            })
+            .collect(),
+        corners: include.corners.then(|| {
+            route
+                .corners
+                .iter()
+                .map(|c| Corner {
+                    at_m: c.at_m,
+                    location: c.lonlat,
+                    angle_deg: c.angle_deg,
+                    radius_m: c.radius_m,
+                    speed_mps: c.speed_mps,
+                    source: match c.source {
+                        routing::CornerSource::Intersection => "intersection",
+                        routing::CornerSource::Curve => "curve",
+                    }
+                    .to_string(),
+                })
+                .collect()
+        }),
+        stops: include.stops.then(|| {
+            route
+                .stops
+                .iter()
+                .map(|s| Stop {
+                    at_m: s.at_m,
+                    location: s.lonlat,
+                    kind: stop_kind_name(s.kind),
+                    stop_probability: s.stop_probability,
+                })
+                .collect()
+        }),
+        speed_profile: include.speed_profile.then(|| {
+            route
+                .speed_profile
+                .iter()
+                .map(|p| ProfileSample {
+                    t_s: p.t_s,
+                    s_m: p.s_m,
+                    v_mps: p.v_mps,
+                })
+                .collect()
+        }),
+    }
+}
+
+/// Ranked routes from origin to destination (through vias), each driven in simulation
+/// and scored.
+#[utoipa::path(post, path = "/v1/routes", tag = "native", request_body = RoutesRequest,
+    responses(
+        (status = 200, description = "Routes, best first", body = RoutesResponse),
+        (status = 400, description = "Malformed body, bad coordinate or parameter, or over a size limit", body = ErrorBody),
+        (status = 404, description = "Unknown vehicle or driver", body = ErrorBody),
+        (status = 413, description = "Body over the size limit", body = ErrorBody),
+        (status = 415, description = "Body is not JSON", body = ErrorBody),
+        (status = 422, description = "Nothing within the snapping radius, or no route", body = ErrorBody),
+        (status = 503, description = "Over the concurrency limit (see Retry-After)", body = ErrorBody),
+        (status = 504, description = "Past the request deadline", body = ErrorBody),
+    ))]
+pub async fn post_routes(
+    State(state): State<AppState>,
+    caller: Option<Extension<Caller>>,
+    permit: Option<Extension<InFlightPermit>>,
+    ApiJson(body): ApiJson<RoutesRequest>,
+) -> Result<Json<RoutesResponse>, ApiError> {
+    let caller = caller.map(|c| c.0).unwrap_or_default();
+    let request = build_request(&state, &caller, &body).await?;
+    let engine = state.engine.clone();
+    let response = state
+        .run_blocking(permit.map(|p| p.0), move || engine.route(&request))
+        .await?
+        .map_err(routing_error)?;
+    let include = body.include;
+    Ok(Json(RoutesResponse {
+        objective: body.objective,
+        routes: response
+            .routes
+            .into_iter()
+            .enumerate()
+            .map(|(rank, route)| to_route(rank, route, &include))
+            .collect(),
+        waypoints: response
+            .waypoints
+            .iter()
+            .map(|w| Waypoint {
+                input: w.input_lonlat,
+                location: w.location_lonlat,
+                distance_m: w.distance_m,
+            })
+            .collect(),
+    }))
+}

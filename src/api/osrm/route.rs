@@ -1,0 +1,476 @@
+//! `GET /route/v1/{profile}/{coordinates}`: OSRM's route service on ecoroute's engine.
+//!
+//! Which route comes first: the best by `objective`, whose default is `energy` (the
+//! least-energy route first, as everywhere in ecoroute). `objective=time` ranks as OSRM
+//! does, fastest first. Every route carries `energy_wh` and `ac_energy_wh`.
+
+use axum::extract::rejection::PathRejection;
+use axum::extract::{Path, RawQuery, State};
+use axum::{Extension, Json};
+
+use super::params::{
+    QueryParam, invalid_query, invalid_value, parse_bool, parse_radiuses, parse_usize, split_query,
+};
+use super::shapes::{
+    OsrmAnnotation, OsrmGeometry, OsrmLeg, OsrmLineString, OsrmRoute, OsrmRouteResponse,
+    OsrmWaypoint, round_lonlat, round1,
+};
+use super::{ProfileParams, coordinates_from_path, snap_radius_from};
+use crate::api::error::{ApiError, ErrorBody};
+use crate::api::polyline;
+use crate::api::state::{AppState, Caller, InFlightPermit};
+use crate::geometry::geodesy::haversine_m;
+use crate::routing::{self, RouteRequest};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Overview {
+    Simplified,
+    Full,
+    False,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Geometries {
+    Polyline,
+    Polyline6,
+    GeoJson,
+}
+
+/// Which per-segment annotations a leg carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Annotations {
+    pub distance: bool,
+    pub duration: bool,
+    pub speed: bool,
+}
+
+impl Annotations {
+    fn any(self) -> bool {
+        self.distance || self.duration || self.speed
+    }
+}
+
+/// The route service's query, read as osrm-routed reads it.
+#[derive(Debug, Clone)]
+pub struct RouteOptions {
+    pub alternatives: usize,
+    pub overview: Overview,
+    pub geometries: Geometries,
+    pub annotations: Annotations,
+    pub radiuses: Option<Vec<Option<f64>>>,
+    pub skip_waypoints: bool,
+    pub profile: ProfileParams,
+}
+
+/// `annotations=true|false|distance,duration,speed`. OSRM's `nodes`, `weight` and
+/// `datasources` have no counterpart here and are refused by name.
+fn parse_annotations(param: &QueryParam) -> Result<Annotations, ApiError> {
+    match param.value.as_str() {
+        "true" => {
+            return Ok(Annotations {
+                distance: true,
+                duration: true,
+                speed: true,
+            });
+        }
+        "false" => return Ok(Annotations::default()),
+        _ => {}
+    }
+    let mut annotations = Annotations::default();
+    for item in param.value.split(',') {
+        match item {
+            "distance" => annotations.distance = true,
+            "duration" => annotations.duration = true,
+            "speed" => annotations.speed = true,
+            "nodes" | "weight" | "datasources" => {
+                return Err(invalid_value(format!(
+                    "annotations: `{item}` is not supported; use distance, duration, speed"
+                )));
+            }
+            _ => return Err(invalid_query(param.position)),
+        }
+    }
+    Ok(annotations)
+}
+
+pub fn parse_route_options(
+    raw: Option<&str>,
+    coordinates: usize,
+    max_alternatives: usize,
+) -> Result<RouteOptions, ApiError> {
+    let mut options = RouteOptions {
+        alternatives: 0,
+        overview: Overview::Simplified,
+        geometries: Geometries::Polyline,
+        annotations: Annotations::default(),
+        radiuses: None,
+        skip_waypoints: false,
+        profile: ProfileParams::default(),
+    };
+    for param in split_query(raw)? {
+        match param.key.as_str() {
+            "alternatives" => {
+                options.alternatives = match param.value.as_str() {
+                    "true" => 1,
+                    "false" => 0,
+                    _ => parse_usize(&param)?,
+                };
+                if options.alternatives > max_alternatives {
+                    return Err(ApiError::too_big(format!(
+                        "Requested number of alternatives is higher than current maximum \
+                         ({max_alternatives})"
+                    )));
+                }
+            }
+            "overview" => {
+                options.overview = match param.value.as_str() {
+                    "simplified" => Overview::Simplified,
+                    "full" => Overview::Full,
+                    "false" => Overview::False,
+                    _ => return Err(invalid_query(param.position)),
+                }
+            }
+            "geometries" => {
+                options.geometries = match param.value.as_str() {
+                    "polyline" => Geometries::Polyline,
+                    "polyline6" => Geometries::Polyline6,
+                    "geojson" => Geometries::GeoJson,
+                    _ => return Err(invalid_query(param.position)),
+                }
+            }
+            "steps" => {
+                if parse_bool(&param)? {
+                    return Err(invalid_value(
+                        "steps=true is not supported: ecoroute gives no turn-by-turn steps",
+                    ));
+                }
+            }
+            "annotations" => options.annotations = parse_annotations(&param)?,
+            "radiuses" => options.radiuses = Some(parse_radiuses(&param, coordinates)?),
+            "skip_waypoints" => options.skip_waypoints = parse_bool(&param)?,
+            // ecoroute issues no hints; a client that sends back what it got sends nothing
+            // that could change the answer.
+            "generate_hints" => {
+                parse_bool(&param)?;
+            }
+            "hints" => {}
+            _ => {
+                if !options.profile.read(&param)? {
+                    return Err(invalid_query(param.position));
+                }
+            }
+        }
+    }
+    Ok(options)
+}
+
+/// Ramer–Douglas–Peucker in a local flat projection: OSRM's `overview=simplified` keeps
+/// the shape a map at the route's own scale shows, dropping points closer than
+/// `tolerance_m` to the line.
+pub fn simplify(points: &[[f64; 2]], tolerance_m: f64) -> Vec<[f64; 2]> {
+    if points.len() <= 2 {
+        return points.to_vec();
+    }
+    let lat0 = points[0][1].to_radians();
+    let metres_per_deg = 111_195.0;
+    let xy: Vec<[f64; 2]> = points
+        .iter()
+        .map(|p| [p[0] * metres_per_deg * lat0.cos(), p[1] * metres_per_deg])
+        .collect();
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    let mut stack = vec![(0usize, points.len() - 1)];
+    while let Some((first, last)) = stack.pop() {
+        let (a, b) = (xy[first], xy[last]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let length2 = dx * dx + dy * dy;
+        let mut worst = (0.0, first);
+        for (i, p) in xy.iter().enumerate().take(last).skip(first + 1) {
+            let distance = if length2 == 0.0 {
+                ((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2)).sqrt()
+            } else {
+                let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / length2).clamp(0.0, 1.0);
+                ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
+            };
+            if distance > worst.0 {
+                worst = (distance, i);
+            }
+        }
+        if worst.0 > tolerance_m {
+            keep[worst.1] = true;
+            stack.push((first, worst.1));
+            stack.push((worst.1, last));
+        }
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter_map(|(p, k)| k.then_some(*p))
+        .collect()
+}
+
+/// Tolerance of `overview=simplified`: a thousandth of the route's extent, between 0.5 and
+/// 50 m, so that a short town route keeps its corners and a long one sheds its noise.
+fn simplify_tolerance_m(points: &[[f64; 2]]) -> f64 {
+    let (mut min, mut max) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in points {
+        for k in 0..2 {
+            min[k] = min[k].min(p[k]);
+            max[k] = max[k].max(p[k]);
+        }
+    }
+    if !min[0].is_finite() {
+        return 0.5;
+    }
+    (haversine_m(min, max) / 1000.0).clamp(0.5, 50.0)
+}
+
+fn geometry(points: &[[f64; 2]], options: &RouteOptions) -> Option<OsrmGeometry> {
+    let points = match options.overview {
+        Overview::False => return None,
+        Overview::Full => points.to_vec(),
+        Overview::Simplified => simplify(points, simplify_tolerance_m(points)),
+    };
+    Some(match options.geometries {
+        Geometries::Polyline => OsrmGeometry::Encoded(polyline::encode(&points, 5)),
+        Geometries::Polyline6 => OsrmGeometry::Encoded(polyline::encode(&points, 6)),
+        Geometries::GeoJson => OsrmGeometry::GeoJson(OsrmLineString {
+            coordinates: points.into_iter().map(round_lonlat).collect(),
+            kind: "LineString".to_string(),
+        }),
+    })
+}
+
+pub fn osrm_waypoint(waypoint: &routing::SnappedWaypoint) -> OsrmWaypoint {
+    OsrmWaypoint {
+        hint: String::new(),
+        location: round_lonlat(waypoint.location_lonlat),
+        name: String::new(),
+        distance: (waypoint.distance_m * 1e6).round() / 1e6,
+    }
+}
+
+fn leg(leg: &routing::Leg, annotations: Annotations, weight: f64) -> OsrmLeg {
+    let pick = |on: bool, f: fn(&routing::SegmentAnnotation) -> f64| {
+        on.then(|| leg.annotations.iter().map(f).collect::<Vec<_>>())
+    };
+    OsrmLeg {
+        steps: Vec::new(),
+        weight: round1(weight),
+        summary: String::new(),
+        duration: round1(leg.duration_s),
+        distance: round1(leg.distance_m),
+        energy_wh: round1(leg.energy_wh),
+        annotation: annotations.any().then(|| OsrmAnnotation {
+            distance: pick(annotations.distance, |a| a.distance_m),
+            duration: pick(annotations.duration, |a| round1(a.duration_s)),
+            speed: pick(annotations.speed, |a| round1(a.speed_mps)),
+        }),
+    }
+}
+
+fn weight_name(objective: &routing::Objective) -> &'static str {
+    match objective {
+        routing::Objective::Energy => "energy",
+        routing::Objective::Time => "duration",
+        routing::Objective::Distance => "distance",
+        routing::Objective::Cost { .. } => "cost",
+    }
+}
+
+/// The weight of one leg under the objective. Money is not split per leg by the engine:
+/// a leg gets the route's cost in proportion to its energy.
+fn leg_weight(
+    objective: &routing::Objective,
+    route: &routing::ScoredRoute,
+    leg: &routing::Leg,
+) -> f64 {
+    match objective {
+        routing::Objective::Energy => leg.energy_wh,
+        routing::Objective::Time => leg.duration_s,
+        routing::Objective::Distance => leg.distance_m,
+        routing::Objective::Cost { .. } => {
+            if route.legs.len() == 1 {
+                route.objective_cost
+            } else if route.duration_s > 0.0 {
+                route.objective_cost * leg.duration_s / route.duration_s
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+pub fn to_osrm_route(
+    route: &routing::ScoredRoute,
+    objective: &routing::Objective,
+    options: &RouteOptions,
+) -> OsrmRoute {
+    OsrmRoute {
+        legs: route
+            .legs
+            .iter()
+            .map(|l| leg(l, options.annotations, leg_weight(objective, route, l)))
+            .collect(),
+        weight_name: weight_name(objective).to_string(),
+        geometry: geometry(&route.geometry, options),
+        weight: round1(route.objective_cost),
+        duration: round1(route.duration_s),
+        distance: round1(route.distance_m),
+        energy_wh: round1(route.energy_wh),
+        ac_energy_wh: round1(route.ac_energy_wh),
+    }
+}
+
+/// Routes between the coordinates (origin, vias, destination), OSRM's shape, each with its
+/// energy. Coordinates are `lon,lat;lon,lat...`, `polyline(...)` or `polyline6(...)`.
+#[utoipa::path(get, path = "/route/v1/{profile}/{coordinates}", tag = "osrm",
+    params(
+        ("profile" = String, Path, description = "Ignored, as by osrm-routed: `driving`", example = "driving"),
+        ("coordinates" = String, Path, description = "`lon,lat;lon,lat...`", example = "14.5035,35.8989;14.4860,35.9110"),
+        ("alternatives" = Option<String>, Query, description = "`true`, `false` or a number of alternatives besides the best"),
+        ("overview" = Option<String>, Query, description = "`simplified` (default), `full` or `false`"),
+        ("geometries" = Option<String>, Query, description = "`polyline` (default), `polyline6` or `geojson`"),
+        ("steps" = Option<bool>, Query, description = "Only `false`"),
+        ("annotations" = Option<String>, Query, description = "`true`, `false`, or a list of `distance`, `duration`, `speed`"),
+        ("radiuses" = Option<String>, Query, description = "Snapping radius per coordinate (`unlimited` or metres); the largest applies to all"),
+        ("vehicle" = Option<String>, Query, description = "Vehicle preset or stored id (default `volt-2013`)"),
+        ("driver" = Option<String>, Query, description = "Driver preset or stored id (default `typical`)"),
+        ("objective" = Option<String>, Query, description = "`energy` (default), `time`, `distance` or `cost`"),
+        ("signals" = Option<String>, Query, description = "`expected` (default), `worst` or `best`"),
+    ),
+    responses(
+        (status = 200, description = "`code: Ok` and the routes, best first", body = OsrmRouteResponse),
+        (status = 400, description = "OSRM error codes: InvalidUrl, InvalidQuery, InvalidValue, InvalidOptions, NoSegment, NoRoute, TooBig", body = ErrorBody),
+        (status = 503, description = "Over the concurrency limit (see Retry-After)", body = ErrorBody),
+        (status = 504, description = "Past the request deadline", body = ErrorBody),
+    ))]
+pub async fn osrm_route(
+    State(state): State<AppState>,
+    caller: Option<Extension<Caller>>,
+    permit: Option<Extension<InFlightPermit>>,
+    path: Result<Path<(String, String)>, PathRejection>,
+    RawQuery(query): RawQuery,
+) -> Result<Json<OsrmRouteResponse>, ApiError> {
+    let caller = caller.map(|c| c.0).unwrap_or_default();
+    route(state, caller, permit.map(|p| p.0), path, query)
+        .await
+        .map(Json)
+        .map_err(ApiError::into_osrm)
+}
+
+async fn route(
+    state: AppState,
+    caller: Caller,
+    permit: Option<InFlightPermit>,
+    path: Result<Path<(String, String)>, PathRejection>,
+    query: Option<String>,
+) -> Result<OsrmRouteResponse, ApiError> {
+    let coordinates = coordinates_from_path("route", path)?;
+    if coordinates.len() < 2 {
+        return Err(super::params::invalid_options(
+            "Number of coordinates needs to be at least two.",
+        ));
+    }
+    let limits = &state.limits;
+    if coordinates.len() - 2 > limits.max_vias {
+        return Err(ApiError::too_big(format!(
+            "{} via points given, at most {} are allowed",
+            coordinates.len() - 2,
+            limits.max_vias
+        )));
+    }
+    let options =
+        parse_route_options(query.as_deref(), coordinates.len(), limits.max_alternatives)?;
+    let (vehicle, driver) = options.profile.resolve(&state, &caller).await?;
+    let mut request = RouteRequest::new(coordinates, vehicle, driver);
+    request.objective = options.profile.objective()?;
+    request.signals = options.profile.signals()?;
+    request.alternatives = options.alternatives;
+    request.snap_radius_m = snap_radius_from(limits, options.radiuses.as_deref())?;
+    request.include = routing::Include {
+        geometry: options.overview != Overview::False,
+        annotations: options.annotations.any(),
+        events: false,
+        speed_profile: false,
+        breakdown: false,
+    };
+    let engine = state.engine.clone();
+    let objective = request.objective;
+    let response = state
+        .run_blocking(permit, move || engine.route(&request))
+        .await?
+        .map_err(crate::api::native::routes::routing_error)?;
+    Ok(OsrmRouteResponse {
+        code: "Ok".to_string(),
+        routes: response
+            .routes
+            .iter()
+            .map(|r| to_osrm_route(r, &objective, &options))
+            .collect(),
+        waypoints: (!options.skip_waypoints)
+            .then(|| response.waypoints.iter().map(osrm_waypoint).collect()),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::api::error::codes;
+
+    #[test]
+    fn options_default_as_osrm_and_read_every_supported_parameter() {
+        let options = parse_route_options(None, 2, 5).unwrap();
+        assert_eq!(options.alternatives, 0);
+        assert_eq!(options.overview, Overview::Simplified);
+        assert_eq!(options.geometries, Geometries::Polyline);
+        let options = parse_route_options(
+            Some(
+                "alternatives=3&overview=full&geometries=polyline6&steps=false\
+                 &annotations=distance,duration,speed&vehicle=volt-2013&objective=time",
+            ),
+            2,
+            5,
+        )
+        .unwrap();
+        assert_eq!(options.alternatives, 3);
+        assert_eq!(options.overview, Overview::Full);
+        assert_eq!(options.geometries, Geometries::Polyline6);
+        assert!(options.annotations.distance && options.annotations.speed);
+        assert_eq!(options.profile.vehicle.as_deref(), Some("volt-2013"));
+        assert_eq!(
+            parse_route_options(Some("alternatives=true"), 2, 5)
+                .unwrap()
+                .alternatives,
+            1
+        );
+    }
+
+    #[test]
+    fn bad_options_get_osrm_codes() {
+        let code = |q: &str| parse_route_options(Some(q), 2, 3).unwrap_err().code;
+        assert_eq!(code("alternatives=9"), codes::TOO_BIG);
+        assert_eq!(code("alternatives=x"), codes::INVALID_QUERY);
+        assert_eq!(code("overview=some"), codes::INVALID_QUERY);
+        assert_eq!(code("geometries=wkt"), codes::INVALID_QUERY);
+        assert_eq!(code("steps=true"), codes::INVALID_VALUE);
+        assert_eq!(code("annotations=nodes"), codes::INVALID_VALUE);
+        assert_eq!(code("frobnicate=1"), codes::INVALID_QUERY);
+        assert_eq!(code("radiuses=5"), codes::INVALID_OPTIONS);
+        assert_eq!(code("objective=cheapest"), codes::INVALID_QUERY);
+    }
+
+    #[test]
+    fn simplify_keeps_ends_and_corners_and_drops_collinear_points() {
+        let line = [
+            [14.0, 35.0],
+            [14.0005, 35.0],
+            [14.001, 35.0],
+            [14.001, 35.001],
+        ];
+        let simple = simplify(&line, 1.0);
+        assert_eq!(simple, vec![[14.0, 35.0], [14.001, 35.0], [14.001, 35.001]]);
+        assert_eq!(simplify(&line[..2], 1.0), line[..2].to_vec());
+    }
+}

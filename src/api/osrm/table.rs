@@ -1,0 +1,193 @@
+//! `GET /table/v1/{profile}/{coordinates}`: OSRM's table service, with an `energies`
+//! matrix besides `durations` and `distances` when asked with `annotations=energy`.
+
+use axum::extract::rejection::PathRejection;
+use axum::extract::{Path, RawQuery, State};
+use axum::{Extension, Json};
+
+use super::params::{
+    QueryParam, invalid_query, parse_bool, parse_indices, parse_radiuses, split_query,
+};
+use super::route::osrm_waypoint;
+use super::shapes::{OsrmTableResponse, round1};
+use super::{ProfileParams, coordinates_from_path, snap_radius_from};
+use crate::api::error::{ApiError, ErrorBody};
+use crate::api::native::matrix::check_matrix_size;
+use crate::api::native::routes::routing_error;
+use crate::api::state::{AppState, Caller, InFlightPermit};
+use crate::routing::MatrixRequest;
+
+/// Which matrices the answer carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TableAnnotations {
+    pub duration: bool,
+    pub distance: bool,
+    pub energy: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct TableOptions {
+    pub sources: Option<Vec<usize>>,
+    pub destinations: Option<Vec<usize>>,
+    pub annotations: TableAnnotations,
+    pub radiuses: Option<Vec<Option<f64>>>,
+    pub skip_waypoints: bool,
+    pub profile: ProfileParams,
+}
+
+fn parse_annotations(param: &QueryParam) -> Result<TableAnnotations, ApiError> {
+    let mut annotations = TableAnnotations {
+        duration: false,
+        distance: false,
+        energy: false,
+    };
+    for item in param.value.split(',') {
+        match item {
+            "duration" => annotations.duration = true,
+            "distance" => annotations.distance = true,
+            "energy" => annotations.energy = true,
+            _ => return Err(invalid_query(param.position)),
+        }
+    }
+    Ok(annotations)
+}
+
+pub fn parse_table_options(
+    raw: Option<&str>,
+    coordinates: usize,
+) -> Result<TableOptions, ApiError> {
+    let mut options = TableOptions {
+        sources: None,
+        destinations: None,
+        annotations: TableAnnotations {
+            duration: true,
+            distance: false,
+            energy: false,
+        },
+        radiuses: None,
+        skip_waypoints: false,
+        profile: ProfileParams::default(),
+    };
+    for param in split_query(raw)? {
+        match param.key.as_str() {
+            "sources" => options.sources = parse_indices(&param, coordinates)?,
+            "destinations" => options.destinations = parse_indices(&param, coordinates)?,
+            "annotations" => options.annotations = parse_annotations(&param)?,
+            "radiuses" => options.radiuses = Some(parse_radiuses(&param, coordinates)?),
+            "skip_waypoints" => options.skip_waypoints = parse_bool(&param)?,
+            "generate_hints" => {
+                parse_bool(&param)?;
+            }
+            "hints" => {}
+            _ => {
+                if !options.profile.read(&param)? {
+                    return Err(invalid_query(param.position));
+                }
+            }
+        }
+    }
+    Ok(options)
+}
+
+/// Durations (and distances, energies) between the coordinates, OSRM's shape.
+#[utoipa::path(get, path = "/table/v1/{profile}/{coordinates}", tag = "osrm",
+    params(
+        ("profile" = String, Path, description = "Ignored, as by osrm-routed: `driving`", example = "driving"),
+        ("coordinates" = String, Path, description = "`lon,lat;lon,lat...`", example = "14.5035,35.8989;14.4860,35.9110;14.4950,35.9050"),
+        ("sources" = Option<String>, Query, description = "Indices `0;2` or `all`"),
+        ("destinations" = Option<String>, Query, description = "Indices `1;3` or `all`"),
+        ("annotations" = Option<String>, Query, description = "List of `duration` (default), `distance`, `energy`"),
+        ("radiuses" = Option<String>, Query, description = "Snapping radius per coordinate; the largest applies to all"),
+        ("vehicle" = Option<String>, Query, description = "Vehicle preset or stored id (default `volt-2013`)"),
+        ("driver" = Option<String>, Query, description = "Driver preset or stored id (default `typical`)"),
+    ),
+    responses(
+        (status = 200, description = "`code: Ok` and the matrices", body = OsrmTableResponse),
+        (status = 400, description = "OSRM error codes: InvalidUrl, InvalidQuery, InvalidValue, InvalidOptions, NoSegment, TooBig", body = ErrorBody),
+        (status = 503, description = "Over the concurrency limit (see Retry-After)", body = ErrorBody),
+        (status = 504, description = "Past the request deadline", body = ErrorBody),
+    ))]
+pub async fn osrm_table(
+    State(state): State<AppState>,
+    caller: Option<Extension<Caller>>,
+    permit: Option<Extension<InFlightPermit>>,
+    path: Result<Path<(String, String)>, PathRejection>,
+    RawQuery(query): RawQuery,
+) -> Result<Json<OsrmTableResponse>, ApiError> {
+    let caller = caller.map(|c| c.0).unwrap_or_default();
+    table(state, caller, permit.map(|p| p.0), path, query)
+        .await
+        .map(Json)
+        .map_err(ApiError::into_osrm)
+}
+
+async fn table(
+    state: AppState,
+    caller: Caller,
+    permit: Option<InFlightPermit>,
+    path: Result<Path<(String, String)>, PathRejection>,
+    query: Option<String>,
+) -> Result<OsrmTableResponse, ApiError> {
+    let coordinates = coordinates_from_path("table", path)?;
+    let options = parse_table_options(query.as_deref(), coordinates.len())?;
+    let pick = |indices: &Option<Vec<usize>>| match indices {
+        Some(indices) => indices.iter().map(|&i| coordinates[i]).collect::<Vec<_>>(),
+        None => coordinates.clone(),
+    };
+    let sources = pick(&options.sources);
+    let destinations = pick(&options.destinations);
+    check_matrix_size(&state.limits, sources.len(), destinations.len())?;
+    let (vehicle, driver) = options.profile.resolve(&state, &caller).await?;
+    let request = MatrixRequest {
+        sources,
+        destinations,
+        vehicle,
+        driver,
+        snap_radius_m: snap_radius_from(&state.limits, options.radiuses.as_deref())?,
+    };
+    let engine = state.engine.clone();
+    let matrix = state
+        .run_blocking(permit, move || engine.matrix(&request))
+        .await?
+        .map_err(routing_error)?;
+    let round = |m: Vec<Vec<Option<f64>>>| {
+        m.into_iter()
+            .map(|row| row.into_iter().map(|v| v.map(round1)).collect())
+            .collect::<Vec<Vec<Option<f64>>>>()
+    };
+    let annotations = options.annotations;
+    Ok(OsrmTableResponse {
+        code: "Ok".to_string(),
+        durations: annotations.duration.then(|| round(matrix.durations_s)),
+        distances: annotations.distance.then(|| round(matrix.distances_m)),
+        energies: annotations.energy.then(|| round(matrix.energies_wh)),
+        sources: (!options.skip_waypoints)
+            .then(|| matrix.sources.iter().map(osrm_waypoint).collect()),
+        destinations: (!options.skip_waypoints)
+            .then(|| matrix.destinations.iter().map(osrm_waypoint).collect()),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::api::error::codes;
+
+    #[test]
+    fn table_options() {
+        let options = parse_table_options(None, 3).unwrap();
+        assert!(options.annotations.duration && !options.annotations.distance);
+        let options = parse_table_options(
+            Some("sources=0;1&destinations=2&annotations=duration,distance,energy"),
+            3,
+        )
+        .unwrap();
+        assert_eq!(options.sources, Some(vec![0, 1]));
+        assert_eq!(options.destinations, Some(vec![2]));
+        assert!(options.annotations.energy);
+        let code = |q: &str| parse_table_options(Some(q), 3).unwrap_err().code;
+        assert_eq!(code("annotations=speed"), codes::INVALID_QUERY);
+        assert_eq!(code("sources=5"), codes::INVALID_OPTIONS);
+        assert_eq!(code("fallback_speed=10"), codes::INVALID_QUERY);
+    }
+}
