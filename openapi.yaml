@@ -871,6 +871,11 @@ components:
         type:
           type: string
           description: Always `FeatureCollection`.
+    FeatureKind:
+      type: string
+      enum:
+      - curves
+      - stops
     FeatureProperties:
       type: object
       required:

@@ -36,7 +36,7 @@ use super::{error, native, ops, osrm};
         osrm::table::osrm_table,
         osrm::nearest::osrm_nearest,
     ),
-    components(schemas(error::ErrorBody)),
+    components(schemas(error::ErrorBody, native::features::FeatureKind)),
     tags(
         (name = "native", description = "ecoroute's own JSON API"),
         (name = "osrm", description = "OSRM-compatible endpoints"),
