@@ -5,6 +5,7 @@
 
 pub mod build;
 pub mod inspect;
+pub mod route;
 
 use clap::{Parser, Subcommand};
 
@@ -35,6 +36,8 @@ pub enum Command {
     Build(build::Args),
     /// Export curves or stops of a graph file as GeoJSON
     Inspect(inspect::Args),
+    /// Ranked routes between points, each driven in simulation and scored
+    Route(route::Args),
     /// Synthesize a drive along a route scenario and score it (velocity synthesis).
     Synth(synth::Args),
     /// A single corner's share of a stretch's energy against the straights either side.
@@ -49,6 +52,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
+        Command::Route(args) => route::run(args),
         Command::Synth(args) => synth::run(args),
         Command::SynthHorizon(args) => synth::run_horizon(args),
     }
