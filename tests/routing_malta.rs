@@ -1,0 +1,80 @@
+//! The 200 malta pairs of ../shared/peers/sample_points.py (fixtures/peers/malta_pairs.json,
+//! © OpenStreetMap contributors, ODbL 1.0) all route, those across the Gozo channel by
+//! ferry, and the time-fastest length stays within ±10 % of OSRM's for the median pair.
+//! The extract is read in place from ../shared/osm.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::graph::edge_flags;
+use ecoroute::powertrain::presets;
+use ecoroute::routing::{Include, MatrixRequest, RouteEngine, RouteRequest};
+use ecoroute::synth::drivers;
+
+const MALTA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/osm/malta.osm.pbf");
+const PAIRS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/fixtures/peers/malta_pairs.json"
+);
+
+#[test]
+fn all_malta_pairs_route_and_fastest_lengths_match_osrm() {
+    let (graph, _) = build_from_file(Path::new(MALTA), &BuildOptions::default(), &mut NoProgress)
+        .expect("malta builds");
+    let engine = RouteEngine::new(Arc::new(graph)).expect("engine");
+    let g = engine.graph().clone();
+    let pairs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(PAIRS).expect("pairs file")).expect("JSON");
+    let pairs = pairs["pairs"].as_array().expect("pairs");
+    assert_eq!(pairs.len(), 200);
+    let vehicle = presets::get("volt-2013").expect("preset");
+    let driver = drivers::get("typical").expect("preset");
+    let lonlat = |v: &serde_json::Value| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()];
+    let mut ratios = Vec::new();
+    let mut ferries = 0;
+    for (i, p) in pairs.iter().enumerate() {
+        let (from, to) = (lonlat(&p["from"]), lonlat(&p["to"]));
+        let mut req = RouteRequest::new(vec![from, to], vehicle.clone(), driver.clone());
+        req.include = Include {
+            geometry: false,
+            annotations: false,
+            events: false,
+            speed_profile: false,
+            breakdown: false,
+        };
+        let resp = engine
+            .route(&req)
+            .unwrap_or_else(|e| panic!("pair {i} {from:?} -> {to:?}: {e}"));
+        let best = &resp.routes[0];
+        assert!(best.energy_wh.is_finite() && best.distance_m > 0.0);
+        if best.edges.iter().any(|&e| g.has_flag(e, edge_flags::FERRY)) {
+            ferries += 1;
+        }
+        let m = engine
+            .matrix(&MatrixRequest {
+                sources: vec![from],
+                destinations: vec![to],
+                vehicle: vehicle.clone(),
+                driver: driver.clone(),
+                snap_radius_m: req.snap_radius_m,
+            })
+            .expect("matrix");
+        let fastest_m = m.distances_m[0][0].expect("reachable");
+        let osrm_m = p["osrm_distance_m"].as_f64().expect("OSRM length");
+        ratios.push(fastest_m / osrm_m);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let q = |f: f64| ratios[((ratios.len() - 1) as f64 * f).round() as usize];
+    eprintln!(
+        "fastest length / OSRM: p10 {:.3} p25 {:.3} p50 {:.3} p75 {:.3} p90 {:.3}; ferry routes {ferries}",
+        q(0.1),
+        q(0.25),
+        q(0.5),
+        q(0.75),
+        q(0.9)
+    );
+    assert!((0.9..=1.1).contains(&q(0.5)), "median ratio {}", q(0.5));
+    // A quarter of the pairs cross between Malta and Gozo.
+    assert!(ferries >= 30, "{ferries} routes take the ferry");
+}
