@@ -15,7 +15,10 @@ use ecoroute::routing::{Include, RouteEngine, RouteRequest};
 use ecoroute::synth::drivers;
 
 const MALTA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/osm/malta.osm.pbf");
-const PAIRS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/peers/malta_pairs.json");
+const PAIRS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/fixtures/peers/malta_pairs.json"
+);
 
 fn pct(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
@@ -73,6 +76,38 @@ fn main() {
     }
     lat.sort_by(f64::total_cmp);
     let (p50, p95) = (pct(&lat, 0.5), pct(&lat, 0.95));
+    // Where the time goes: the same pairs without alternatives (three searches, three
+    // candidates at most), and the candidate searches alone (time objective, no events).
+    let mut lat0 = Vec::with_capacity(requests.len());
+    for r in &requests {
+        let mut r = r.clone();
+        r.alternatives = 0;
+        let t = Instant::now();
+        engine.route(&r).expect("routes");
+        lat0.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    lat0.sort_by(f64::total_cmp);
+    let mut lat_m = Vec::with_capacity(requests.len());
+    for r in &requests {
+        let m = ecoroute::routing::MatrixRequest {
+            sources: vec![r.waypoints[0]],
+            destinations: vec![r.waypoints[1]],
+            vehicle: vehicle.clone(),
+            driver: driver.clone(),
+            snap_radius_m: r.snap_radius_m,
+        };
+        let t = Instant::now();
+        engine.matrix(&m).expect("matrix");
+        lat_m.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    lat_m.sort_by(f64::total_cmp);
+    println!(
+        "  without alternatives: p50 {:.2} ms p95 {:.2} ms; one time-fastest one-to-one search \
+         (unidirectional): p50 {:.2} ms",
+        pct(&lat0, 0.5),
+        pct(&lat0, 0.95),
+        pct(&lat_m, 0.5)
+    );
     println!(
         "ecoroute: engine prep {prep_s:.2} s, profile (look-up table + edge weights) {profile_s:.2} s"
     );
@@ -92,7 +127,14 @@ fn main() {
     let points = format!("{peers}/malta_points.json");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/peers/osrm_query.py");
     match Command::new(&python)
-        .args([script, &dataset, &points, "--alternatives", "3", "--no-http"])
+        .args([
+            script,
+            &dataset,
+            &points,
+            "--alternatives",
+            "3",
+            "--no-http",
+        ])
         .output()
     {
         Ok(out) if out.status.success() => {
@@ -112,7 +154,10 @@ fn main() {
         }
         Ok(out) => println!(
             "OSRM peer failed: {}",
-            String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")
+            String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
         ),
         Err(e) => println!("OSRM peer not run ({python}: {e})"),
     }

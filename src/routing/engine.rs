@@ -518,22 +518,16 @@ impl RouteEngine {
         });
 
         let mut found: Vec<(CandidateKind, Vec<EdgePath>)> = Vec::new();
+        // The objective's own search: with alternatives it is the via-edge search, whose
+        // first path is that weighting's optimum, so it is not searched twice.
+        let objective_kind = match (&req.objective, &money_w) {
+            (Objective::Time, _) => CandidateKind::Fastest,
+            (Objective::Distance, _) => CandidateKind::Shortest,
+            (Objective::Cost { .. }, Some(_)) => CandidateKind::Cost,
+            _ => CandidateKind::Energy,
+        };
         self.with_space(|space| -> Result<(), RoutingError> {
-            found.push((
-                CandidateKind::Fastest,
-                self.legs_under(&time_w, &snapped, space)?,
-            ));
-            found.push((
-                CandidateKind::Shortest,
-                self.legs_under(&dist_w, &snapped, space)?,
-            ));
-            found.push((
-                CandidateKind::Energy,
-                self.legs_under(&energy_w, &snapped, space)?,
-            ));
-            if let Some(w) = &money_w {
-                found.push((CandidateKind::Cost, self.legs_under(w, &snapped, space)?));
-            }
+            let mut searched_objective = false;
             // Via-edge alternatives on the objective's own weights (two waypoints only,
             // as OSRM does).
             if req.alternatives > 0 && snapped.len() == 2 {
@@ -541,21 +535,57 @@ impl RouteEngine {
                 // A few spares: scoring may rank some out or find them too similar.
                 let want = req.alternatives + 2;
                 let (s, t) = (&snapped[0].endpoints, &snapped[1].endpoints);
-                let alts = match (&req.objective, &money_w) {
-                    (Objective::Time, _) => {
+                let alts = match (objective_kind, &money_w) {
+                    (CandidateKind::Fastest, _) => {
                         alternative_candidates(g, &time_w, space, s, t, want, &criteria)
                     }
-                    (Objective::Distance, _) => {
+                    (CandidateKind::Shortest, _) => {
                         alternative_candidates(g, &dist_w, space, s, t, want, &criteria)
                     }
-                    (Objective::Cost { .. }, Some(w)) => {
+                    (CandidateKind::Cost, Some(w)) => {
                         alternative_candidates(g, w, space, s, t, want, &criteria)
                     }
                     _ => alternative_candidates(g, &energy_w, space, s, t, want, &criteria),
                 };
-                for p in alts.into_iter().skip(1) {
-                    found.push((CandidateKind::Alternative, vec![p]));
+                if alts.is_empty() {
+                    return Err(RoutingError::Unreachable {
+                        from_index: 0,
+                        to_index: 1,
+                    });
                 }
+                for (i, p) in alts.into_iter().enumerate() {
+                    let kind = if i == 0 {
+                        objective_kind
+                    } else {
+                        CandidateKind::Alternative
+                    };
+                    found.push((kind, vec![p]));
+                }
+                searched_objective = true;
+            }
+            let skip = |k: CandidateKind| searched_objective && k == objective_kind;
+            if !skip(CandidateKind::Fastest) {
+                found.push((
+                    CandidateKind::Fastest,
+                    self.legs_under(&time_w, &snapped, space)?,
+                ));
+            }
+            if !skip(CandidateKind::Shortest) {
+                found.push((
+                    CandidateKind::Shortest,
+                    self.legs_under(&dist_w, &snapped, space)?,
+                ));
+            }
+            if !skip(CandidateKind::Energy) {
+                found.push((
+                    CandidateKind::Energy,
+                    self.legs_under(&energy_w, &snapped, space)?,
+                ));
+            }
+            if let Some(w) = &money_w
+                && !skip(CandidateKind::Cost)
+            {
+                found.push((CandidateKind::Cost, self.legs_under(w, &snapped, space)?));
             }
             Ok(())
         })?;

@@ -126,6 +126,8 @@ pub struct TurnTable {
     /// Signed degrees: + left, − right.
     angle_deg: Vec<f32>,
     radius_m: Vec<f32>,
+    /// OSRM's turn duration for the angle (precomputed: it needs an `exp`).
+    time_s: Vec<f32>,
 }
 
 impl TurnTable {
@@ -153,6 +155,7 @@ impl TurnTable {
         let mut first = Vec::with_capacity(n + 1);
         let mut angle_deg = Vec::new();
         let mut radius_m = Vec::new();
+        let mut time_s = Vec::new();
         for e in 0..n as u32 {
             first.push(angle_deg.len() as u32);
             let head = graph.edge_head[e as usize];
@@ -177,6 +180,7 @@ impl TurnTable {
                 };
                 angle_deg.push(angle as f32);
                 radius_m.push(radius as f32);
+                time_s.push(osrm_turn_penalty_s(angle) as f32);
             }
         }
         first.push(angle_deg.len() as u32);
@@ -184,6 +188,7 @@ impl TurnTable {
             first,
             angle_deg,
             radius_m,
+            time_s,
         }
     }
 
@@ -242,8 +247,8 @@ impl Weighting for TimeWeighting<'_> {
         if is_uturn(self.graph, from, to) {
             return Some(UTURN_PENALTY_S + OSRM_TURN_PENALTY_S);
         }
-        let (angle, _) = self.turns.turn(self.graph, from, to);
-        Some(osrm_turn_penalty_s(angle))
+        let i = self.turns.index(self.graph, from, to);
+        Some(f64::from(self.turns.time_s[i]))
     }
 }
 
