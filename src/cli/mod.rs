@@ -10,10 +10,10 @@ pub mod route;
 use clap::{Parser, Subcommand};
 
 pub mod calibrate;
+pub mod common;
 pub mod cycle;
 pub mod synth;
 pub mod trace_csv;
-pub mod vehicle_arg;
 
 #[derive(Debug, Parser)]
 #[command(
