@@ -24,8 +24,10 @@ pub struct SrtmTile {
     pub west_lon: i32,
     /// Samples per row and per column (1201 or 3601).
     size: usize,
-    /// Row-major from the north-west corner; `None` only when the whole tile is void.
-    heights_m: Option<Vec<f32>>,
+    /// Row-major from the north-west corner, whole metres as in the file (half the
+    /// memory of floats: a 1 arc-second tile is 26 MB); `None` only when the whole tile
+    /// is void.
+    heights_m: Option<Vec<i16>>,
 }
 
 impl SrtmTile {
@@ -88,9 +90,10 @@ pub fn samples_per_side(bytes: u64) -> Option<usize> {
         .find(|&n| (n * n * 2) as u64 == bytes)
 }
 
-/// Fills voids ring by ring from known neighbours. `None` when every sample is void.
-fn fill_voids(size: usize, samples: &[i16]) -> Option<Vec<f32>> {
-    let mut heights: Vec<f32> = samples.iter().map(|&v| f32::from(v)).collect();
+/// Fills voids ring by ring from known neighbours (their mean, rounded to the metre).
+/// `None` when every sample is void.
+fn fill_voids(size: usize, samples: &[i16]) -> Option<Vec<i16>> {
+    let mut heights: Vec<i16> = samples.to_vec();
     let mut known: Vec<bool> = samples.iter().map(|&v| v != VOID).collect();
     if !known.iter().any(|&k| k) {
         return None;
@@ -114,13 +117,14 @@ fn fill_voids(size: usize, samples: &[i16]) -> Option<Vec<f32>> {
         queued[i] = true;
     }
     while !ring.is_empty() {
-        let values: Vec<f32> = ring
+        let values: Vec<i16> = ring
             .iter()
             .map(|&i| {
                 let (sum, n) = neighbours(i)
                     .filter(|&j| known[j])
-                    .fold((0.0f32, 0u32), |(s, n), j| (s + heights[j], n + 1));
-                sum / n.max(1) as f32
+                    .fold((0i32, 0i32), |(s, n), j| (s + i32::from(heights[j]), n + 1));
+                // The mean of i16 values is an i16.
+                (f64::from(sum) / f64::from(n.max(1))).round() as i16
             })
             .collect();
         for (&i, v) in ring.iter().zip(values) {
@@ -362,6 +366,25 @@ mod tests {
     }
 
     #[test]
+    fn one_arc_second_tiles_are_told_apart_by_size() {
+        let n = 3601usize;
+        let mut bytes = Vec::with_capacity(n * n * 2);
+        for r in 0..n {
+            for c in 0..n {
+                // 1 m per 10 columns eastward, 1 m per 10 rows southward.
+                bytes.extend_from_slice(&(((c + r) / 10) as i16).to_be_bytes());
+            }
+        }
+        let tile = SrtmTile::from_bytes(35, 14, &bytes).unwrap_or_else(|| panic!("size"));
+        assert_eq!(tile.samples_per_side(), 3601);
+        let step = 1.0 / 3600.0;
+        let h = tile
+            .height_m(36.0 - 1000.0 * step, 14.0 + 2000.0 * step)
+            .unwrap_or(f64::NAN);
+        assert!((h - 300.0).abs() < 1e-6, "{h}");
+    }
+
+    #[test]
     fn wrong_sizes_are_rejected() {
         assert!(SrtmTile::from_bytes(35, 14, &[0u8; 1000]).is_none());
         assert_eq!(samples_per_side(3601 * 3601 * 2), Some(3601));
@@ -385,6 +408,11 @@ mod tests {
         let h = tiles.height_m(35.5, 14.5).unwrap_or(f64::NAN);
         assert!((h - 600.0).abs() < 1e-6, "{h}");
         assert_eq!(tiles.height_m(36.5, 14.5), None);
+        // On the shared edges the tile that is present answers (N36E014 and N35E015 are
+        // absent).
+        assert_eq!(tiles.height_m(36.0, 14.5), Some(600.0));
+        assert_eq!(tiles.height_m(35.5, 15.0), Some(1200.0));
+        assert_eq!(tiles.height_m(f64::NAN, 14.5), None);
         // Outside the bbox: not loaded.
         let none = SrtmTiles::open_dir_within(dir.path(), [20.0, 40.0, 21.0, 41.0])
             .unwrap_or_else(|e| panic!("{e}"));
