@@ -20,7 +20,12 @@
 use std::path::Path;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
+use crate::elevation::{ElevationError, ElevationParams, SrtmTiles, graph_shape_elevation};
+use crate::geometry::curves::{CurveParams, detect_curves, reverse_curves};
 use crate::geometry::geodesy::polyline_length_m;
+use crate::geometry::turns::turn_between;
 use crate::graph::{
     NO_EDGE, RestrictionKind, RoadClass, RoadGraph, StopControl, TurnRestriction, edge_flags,
 };
@@ -44,10 +49,12 @@ pub enum BuildError {
     },
     #[error("the extract has no drivable road network (no car road with two known nodes)")]
     EmptyNetwork,
+    #[error("{}: the extract has no drivable road network (no car road with two known nodes)", .0.display())]
+    EmptyExtract(std::path::PathBuf),
     #[error("the road network is too large for 32-bit indices ({0} items)")]
     TooLarge(usize),
-    #[error("elevation: {0}")]
-    Elevation(String),
+    #[error(transparent)]
+    Elevation(#[from] ElevationError),
 }
 
 /// Options of a build; they are recorded in the graph file's header.
@@ -98,7 +105,8 @@ impl Progress for NoProgress {
     fn finish(&mut self) {}
 }
 
-/// Counts per radius band of the curves (per directed edge).
+/// Counts per radius band of the curves, each road's curves once (a two-way road's twin
+/// edges share them), like `road_km`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct CurveBands {
     pub total: u64,
@@ -187,8 +195,19 @@ pub struct BuildSummary {
     /// Control nodes on drivable ways that fell into a dropped component.
     pub stops_in_dropped_components: u64,
     pub restrictions: u64,
-    /// Via-node restrictions whose ways or node did not match the graph.
+    /// Via-node restrictions whose ways or node did not match the graph (the sum of the
+    /// three below).
     pub restrictions_unmatched: u64,
+    /// ... because a way or the via node is not in the graph (outside the extract, not a
+    /// car road, or in a dropped component).
+    pub restrictions_missing: u64,
+    /// ... because the from-way does not arrive at the via node or the to-way does not
+    /// leave it (they do not touch it, or a one-way runs the other way: the turn cannot be
+    /// made anyway).
+    pub restrictions_no_such_turn: u64,
+    /// ... because a way passing through the via node leaves more than one turn and the
+    /// value's turn (left, right, ...) does not single out the ones meant.
+    pub restrictions_ambiguous: u64,
     pub barriers_on_roads: u64,
     pub dropped: Dropped,
     pub read: ReadStats,
@@ -247,7 +266,10 @@ fn build_with_progress(
     progress.advance(1);
     progress.finish();
     timer.lap(Phase::Read);
-    build_inner(data, options, progress, &mut timer)
+    build_inner(data, options, progress, &mut timer).map_err(|e| match e {
+        BuildError::EmptyNetwork => BuildError::EmptyExtract(path.to_path_buf()),
+        other => other,
+    })
 }
 
 #[derive(Default)]
@@ -716,6 +738,7 @@ fn build_inner(
             (via, way_index(r.from_way), way_index(r.to_way))
         else {
             summary.restrictions_unmatched += 1;
+            summary.restrictions_missing += 1;
             continue;
         };
         let way_of = |e: u32| segments[drafts[e as usize].seg as usize].way as usize;
@@ -726,24 +749,48 @@ fn build_inner(
             .filter(|&e| way_of(e) == from_w)
             .collect();
         let to: Vec<u32> = g.out_edges(via).filter(|&e| way_of(e) == to_w).collect();
-        let usable = match r.kind {
-            RestrictionKind::No => !from.is_empty() && !to.is_empty(),
-            // "Only" must name one turn; a to-way passing through the via node is ambiguous.
-            RestrictionKind::Only => !from.is_empty() && to.len() == 1,
-        };
-        if !usable {
+        // A from-way passing through the via node arrives from both sides, a to-way
+        // passing through leaves to both: then the turn the value names (left, right,
+        // straight, U-turn) picks the pairs meant. Where the value names no turn, or no
+        // pair has that shape, the restriction is ambiguous and counted as unmatched.
+        if from.is_empty() || to.is_empty() {
             summary.restrictions_unmatched += 1;
+            summary.restrictions_no_such_turn += 1;
             continue;
         }
-        for &f in &from {
-            for &t in &to {
-                g.restrictions.push(TurnRestriction {
-                    from_edge: f,
-                    via_node: via,
-                    to_edge: t,
-                    kind: r.kind,
-                });
-            }
+        let mut pairs: Vec<(u32, u32)> = from
+            .iter()
+            .flat_map(|&f| to.iter().map(move |&t| (f, t)))
+            .collect();
+        if from.len() > 1 || to.len() > 1 {
+            pairs = match r.turn {
+                Some(turn) => pairs
+                    .into_iter()
+                    .filter(|&(f, t)| {
+                        turn.matches(turn_between(g.edge_shape(f), g.edge_shape(t)).angle_deg)
+                    })
+                    .collect(),
+                None => Vec::new(),
+            };
+        }
+        // An "only" turn must be one turn per approach.
+        let ambiguous_only = r.kind == RestrictionKind::Only && {
+            let mut f: Vec<u32> = pairs.iter().map(|p| p.0).collect();
+            f.dedup();
+            f.len() != pairs.len()
+        };
+        if pairs.is_empty() || ambiguous_only {
+            summary.restrictions_unmatched += 1;
+            summary.restrictions_ambiguous += 1;
+            continue;
+        }
+        for (f, t) in pairs {
+            g.restrictions.push(TurnRestriction {
+                from_edge: f,
+                via_node: via,
+                to_edge: t,
+                kind: r.kind,
+            });
         }
     }
     g.restrictions
@@ -755,25 +802,38 @@ fn build_inner(
 
     // --- Curves ---------------------------------------------------------------------
     progress.start(Phase::Curves, n_edges as u64);
-    let mut per_edge: Vec<Vec<crate::graph::EdgeCurve>> = vec![Vec::new(); n_edges];
-    for e in 0..n_edges {
-        if g.edge_class[e] == RoadClass::Ferry {
-            continue;
-        }
+    let params = CurveParams::default();
+    // A two-way road's curves are found once, on the edge of the pair with the lower id,
+    // and mirrored for its twin; the edges are independent, so in parallel (the result
+    // does not depend on the thread count: each edge's curves land in its own slot).
+    let is_primary = |e: usize| {
         let rev = g.edge_reverse[e];
-        if rev != NO_EDGE && (rev as usize) < e {
-            per_edge[e] = reversed_curves(&per_edge[rev as usize], g.edge_length_m[e]);
-        } else {
-            per_edge[e] = curves_along(g.edge_shape(e as u32));
-        }
-        if e % 4096 == 0 {
-            progress.advance(4096.min(n_edges as u64));
+        g.edge_class[e] != RoadClass::Ferry && (rev == NO_EDGE || rev as usize > e)
+    };
+    let mut per_edge: Vec<Vec<crate::graph::EdgeCurve>> = (0..n_edges)
+        .into_par_iter()
+        .map(|e| {
+            if is_primary(e) {
+                detect_curves(g.edge_shape(e as u32), &params)
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    progress.advance(n_edges as u64);
+    for e in 0..n_edges {
+        let rev = g.edge_reverse[e];
+        if g.edge_class[e] != RoadClass::Ferry && rev != NO_EDGE && (rev as usize) < e {
+            per_edge[e] = reverse_curves(&per_edge[rev as usize], g.edge_length_m[e]);
         }
     }
+    g.edge_curve_start.reserve(n_edges + 1);
     g.edge_curve_start.push(0);
-    for curves in per_edge {
-        for c in &curves {
-            summary.curves.add(c.radius_m);
+    for (e, curves) in per_edge.into_iter().enumerate() {
+        if is_primary(e) {
+            for c in &curves {
+                summary.curves.add(c.radius_m);
+            }
         }
         g.curves.extend(curves);
         g.edge_curve_start.push(g.curves.len() as u32);
@@ -798,36 +858,18 @@ fn build_inner(
     Ok((g, summary))
 }
 
-/// Curves along one edge's shape, in travel order.
-// Curve detection is the geometry branch's (`geometry::curves`); until it is merged the
-// graph carries no curves, and the summary says so (curves.total = 0).
-fn curves_along(_shape_lonlat: &[[f64; 2]]) -> Vec<crate::graph::EdgeCurve> {
-    Vec::new()
-}
-
-/// The curves of an edge seen from its reverse twin: offsets mirrored, sides swapped.
-fn reversed_curves(
-    curves: &[crate::graph::EdgeCurve],
-    edge_length_m: f32,
-) -> Vec<crate::graph::EdgeCurve> {
-    curves
-        .iter()
-        .rev()
-        .map(|c| crate::graph::EdgeCurve {
-            offset_m: (edge_length_m - c.offset_m).max(0.0),
-            side: match c.side {
-                crate::graph::Side::Left => crate::graph::Side::Right,
-                crate::graph::Side::Right => crate::graph::Side::Left,
-            },
-            ..*c
-        })
-        .collect()
-}
-
-fn add_elevation(_g: &mut RoadGraph, _dir: &Path) -> Result<(), BuildError> {
-    Err(BuildError::Elevation(
-        "elevation is not available in this build yet".to_string(),
-    ))
+/// Heights for every shape point from the SRTM tiles in `dir` that cover the graph.
+fn add_elevation(g: &mut RoadGraph, dir: &Path) -> Result<(), BuildError> {
+    let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+    for p in &g.node_lonlat {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let tiles = SrtmTiles::open_dir_within(dir, [lo[0], lo[1], hi[0], hi[1]])?;
+    g.shape_elevation_m = graph_shape_elevation(g, &tiles, &ElevationParams::default());
+    Ok(())
 }
 
 fn way_segments_length(segments: &[Segment], seg_length_m: &[f64], way: u32) -> f64 {
