@@ -17,7 +17,7 @@ use crate::routing::{
 };
 
 use super::synth::load_driver;
-use super::vehicle_arg::resolve_vehicle;
+use super::common::resolve_vehicle;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ObjectiveArg {
