@@ -16,8 +16,8 @@ use crate::routing::{
     Include, Objective, RouteEngine, RouteRequest, RouteResponse, ScoredRoute, SignalPolicy,
 };
 
-use super::synth::load_driver;
 use super::common::resolve_vehicle;
+use super::synth::load_driver;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ObjectiveArg {
