@@ -6,15 +6,16 @@
 pub mod build;
 pub mod inspect;
 pub mod serve;
+pub mod route;
 
 use clap::{Parser, Subcommand};
 
 pub mod calibrate;
+pub mod common;
 pub mod cycle;
 pub mod openapi;
 pub mod synth;
 pub mod trace_csv;
-pub mod vehicle_arg;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -41,6 +42,8 @@ pub enum Command {
     Inspect(inspect::Args),
     /// Serve the HTTP API (native /v1 and OSRM-compatible endpoints).
     Serve(serve::Args),
+    /// Ranked routes between points, each driven in simulation and scored
+    Route(route::Args),
     /// Synthesize a drive along a route scenario and score it (velocity synthesis).
     Synth(synth::Args),
     /// A single corner's share of a stretch's energy against the straights either side.
@@ -57,6 +60,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Serve(args) => serve::run(args),
+        Command::Route(args) => route::run(args),
         Command::Synth(args) => synth::run(args),
         Command::SynthHorizon(args) => synth::run_horizon(args),
     }

@@ -11,7 +11,7 @@ use anyhow::{Context, bail};
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::vehicle_arg::resolve_vehicle;
+use super::common::{print_stdout, resolve_vehicle};
 use crate::powertrain::{self, EnergyAccumulator};
 use crate::synth::{
     self, CornerModel, CornerPenalty, Driver, HorizonPoint, Scenario, StepOptions, SynthTrace,
@@ -168,20 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         table(&report)
     };
-    print_out(&text)
-}
-
-/// Writes to stdout; a closed pipe (`| head`) ends the command quietly instead of panicking.
-fn print_out(text: &str) -> anyhow::Result<()> {
-    use std::io::Write as _;
-    let mut stdout = std::io::stdout().lock();
-    match stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-    {
-        Err(error) if error.kind() != std::io::ErrorKind::BrokenPipe => Err(error.into()),
-        _ => Ok(()),
-    }
+    print_stdout(&text)
 }
 
 fn table(report: &Report) -> String {
@@ -428,7 +415,7 @@ pub fn run_horizon(args: HorizonArgs) -> anyhow::Result<()> {
             }
         }
     }
-    print_out(&text)
+    print_stdout(&text)
 }
 
 fn plot_horizon(path: &Path, cases: &[HorizonCase]) -> anyhow::Result<()> {
