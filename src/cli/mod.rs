@@ -5,8 +5,8 @@
 
 pub mod build;
 pub mod inspect;
-pub mod serve;
 pub mod route;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 
