@@ -3,13 +3,17 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
+pub mod build;
+pub mod inspect;
+pub mod route;
+pub mod serve;
+
 use clap::{Parser, Subcommand};
 
-pub mod build;
 pub mod calibrate;
 pub mod common;
 pub mod cycle;
-pub mod inspect;
+pub mod openapi;
 pub mod synth;
 pub mod trace_csv;
 
@@ -30,14 +34,20 @@ pub enum Command {
     Cycle(cycle::CycleArgs),
     /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
     Calibrate(calibrate::CalibrateArgs),
-    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
-    Synth(synth::Args),
-    /// A single corner's share of a stretch's energy against the straights either side.
-    SynthHorizon(synth::HorizonArgs),
+    /// Print the HTTP API's OpenAPI document (YAML; `--json` for JSON).
+    Openapi(openapi::Args),
     /// Build a road graph file from an OSM extract
     Build(build::Args),
     /// Export curves or stops of a graph file as GeoJSON
     Inspect(inspect::Args),
+    /// Serve the HTTP API (native /v1 and OSRM-compatible endpoints).
+    Serve(serve::Args),
+    /// Ranked routes between points, each driven in simulation and scored
+    Route(route::Args),
+    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
+    Synth(synth::Args),
+    /// A single corner's share of a stretch's energy against the straights either side.
+    SynthHorizon(synth::HorizonArgs),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -46,9 +56,12 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Cycle(args) => cycle::run(args),
         Command::Calibrate(args) => calibrate::run(args),
-        Command::Synth(args) => synth::run(args),
-        Command::SynthHorizon(args) => synth::run_horizon(args),
+        Command::Openapi(args) => openapi::run(args),
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
+        Command::Serve(args) => serve::run(args),
+        Command::Route(args) => route::run(args),
+        Command::Synth(args) => synth::run(args),
+        Command::SynthHorizon(args) => synth::run_horizon(args),
     }
 }

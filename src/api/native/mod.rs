@@ -1,0 +1,24 @@
+//! ecoroute's own JSON API under `/v1`. Coordinates are `[lon, lat]` everywhere.
+
+pub mod cycles;
+pub mod features;
+pub mod matrix;
+pub mod profiles;
+pub mod routes;
+
+use axum::Router;
+use axum::routing::{get, post};
+
+use super::state::AppState;
+
+pub fn routes() -> Router<AppState> {
+    Router::new()
+        .route("/v1/routes", post(routes::post_routes))
+        .route("/v1/matrix", post(matrix::post_matrix))
+        .route("/v1/cycles/evaluate", post(cycles::evaluate_cycle))
+        .route("/v1/vehicles", get(profiles::list_vehicles))
+        .route("/v1/vehicles/{id}", get(profiles::get_vehicle))
+        .route("/v1/drivers", get(profiles::list_drivers))
+        .route("/v1/drivers/{id}", get(profiles::get_driver))
+        .route("/v1/map/features", get(features::map_features))
+}
