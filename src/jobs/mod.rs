@@ -1,1 +1,434 @@
-//! Durable fleet batch jobs: a lease-based queue in the database.
+//! Durable fleet batch jobs: workers that drain the queue kept by [`crate::store`].
+//!
+//! A [`JobRunner`] runs `workers` loops in the current tokio runtime. Each loop claims a
+//! job under a lease, renews the lease on a timer while it works, computes the items that
+//! have no result yet (so a job taken over from a dead worker resumes where that worker
+//! stopped), writes each item's outcome as soon as it has it, marks the job done and then
+//! delivers the completion callback with bounded retries. What an item *is* belongs to a
+//! [`JobExecutor`] (the routing engine implements it); the runner knows only indices.
+//!
+//! Stopping ([`RunnerHandle::stop`]) lets each loop finish the item it is computing, then
+//! hands its job back to the queue at once instead of waiting for the lease to run out.
+//! A process killed outright leaves its leases to expire; then any replica takes over.
+
+pub mod callback;
+
+use std::collections::HashSet;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use serde_json::{Value, json};
+use tokio::sync::watch;
+use tokio::task::JoinHandle;
+
+use crate::store::{CallbackStatus, Job, Store, StoreError};
+
+/// What a job's items are and how one is computed.
+pub trait JobExecutor: Send + Sync + 'static {
+    /// How many items a request of `kind` holds (result indices `0..count`), or why the
+    /// request cannot run. Called when a job is submitted and again before it runs.
+    fn item_count(&self, kind: &str, request: &Value) -> Result<u64, String>;
+
+    /// Computes item `index` of the request. An `Err` is that item's result (a pair that
+    /// cannot be routed), not a failure of the job. Runs on tokio's blocking pool; must
+    /// be deterministic, since after a crash an item may be computed twice and the first
+    /// stored outcome wins.
+    fn execute_item(&self, kind: &str, request: &Value, index: u64) -> Result<Value, String>;
+}
+
+/// Bounds on completion-callback delivery.
+#[derive(Debug, Clone)]
+pub struct CallbackPolicy {
+    /// Attempts in all, across workers (a job taken over keeps its count).
+    pub max_attempts: u32,
+    pub first_backoff: Duration,
+    pub max_backoff: Duration,
+    /// Bound on one attempt, connect included.
+    pub timeout: Duration,
+}
+
+impl Default for CallbackPolicy {
+    fn default() -> Self {
+        CallbackPolicy {
+            max_attempts: 5,
+            first_backoff: Duration::from_secs(1),
+            max_backoff: Duration::from_secs(30),
+            timeout: Duration::from_secs(10),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct RunnerConfig {
+    /// Prefix of the worker ids (one replica's name); ids get a loop number and a random
+    /// suffix so that a restarted process never mistakes an old lease for its own.
+    pub name: String,
+    /// Concurrent worker loops (jobs in progress at once) in this process.
+    pub workers: usize,
+    /// How long a claim lasts without renewal: how soon a dead worker's job is taken up.
+    pub lease: Duration,
+    /// How often a live worker renews (well under `lease`).
+    pub renew_every: Duration,
+    /// Sleep between polls of an empty queue.
+    pub poll_interval: Duration,
+    pub callback: CallbackPolicy,
+}
+
+impl Default for RunnerConfig {
+    fn default() -> Self {
+        RunnerConfig {
+            name: format!("ecoroute-{}", std::process::id()),
+            workers: 2,
+            lease: Duration::from_secs(30),
+            renew_every: Duration::from_secs(10),
+            poll_interval: Duration::from_millis(500),
+            callback: CallbackPolicy::default(),
+        }
+    }
+}
+
+/// The worker pool. See the module documentation.
+pub struct JobRunner<E: JobExecutor> {
+    store: Store,
+    executor: Arc<E>,
+    config: RunnerConfig,
+}
+
+/// Running workers; [`RunnerHandle::stop`] ends them gracefully.
+pub struct RunnerHandle {
+    stop: watch::Sender<bool>,
+    tasks: Vec<JoinHandle<()>>,
+    worker_ids: Vec<String>,
+}
+
+impl RunnerHandle {
+    /// Asks every worker to stop after its current item and waits until they have.
+    pub async fn stop(self) {
+        let _ = self.stop.send(true);
+        for task in self.tasks {
+            if let Err(err) = task.await {
+                tracing::error!(error = %err, "job worker task ended abnormally");
+            }
+        }
+    }
+
+    pub fn worker_ids(&self) -> &[String] {
+        &self.worker_ids
+    }
+}
+
+/// How a job's run ended, for the loop (and the logs).
+#[derive(Debug, PartialEq, Eq)]
+enum RunEnd {
+    Finished,
+    Stopped,
+    LeaseLost,
+    StoreTrouble,
+}
+
+impl<E: JobExecutor> JobRunner<E> {
+    pub fn new(store: Store, executor: Arc<E>, config: RunnerConfig) -> Self {
+        JobRunner {
+            store,
+            executor,
+            config,
+        }
+    }
+
+    /// Starts the worker loops on the current tokio runtime.
+    pub fn spawn(self) -> RunnerHandle {
+        let (stop_tx, stop_rx) = watch::channel(false);
+        let runner = Arc::new(self);
+        let mut tasks = Vec::new();
+        let mut worker_ids = Vec::new();
+        for n in 0..runner.config.workers.max(1) {
+            let suffix = uuid::Uuid::new_v4().simple().to_string();
+            let worker_id = format!("{}-{n}-{}", runner.config.name, &suffix[..8]);
+            worker_ids.push(worker_id.clone());
+            let runner = Arc::clone(&runner);
+            let stop = stop_rx.clone();
+            tasks.push(tokio::spawn(async move {
+                runner.worker_loop(worker_id, stop).await;
+            }));
+        }
+        RunnerHandle {
+            stop: stop_tx,
+            tasks,
+            worker_ids,
+        }
+    }
+
+    fn lease_ms(&self) -> u64 {
+        u64::try_from(self.config.lease.as_millis()).unwrap_or(u64::MAX)
+    }
+
+    async fn worker_loop(&self, worker_id: String, mut stop: watch::Receiver<bool>) {
+        tracing::info!(worker = %worker_id, "job worker started");
+        while !*stop.borrow() {
+            match self.store.claim_next(&worker_id, self.lease_ms()).await {
+                Ok(Some(job)) => {
+                    let end = self.run_job(job, &worker_id, &stop).await;
+                    if end == RunEnd::StoreTrouble {
+                        self.pause(&mut stop).await;
+                    }
+                    continue;
+                }
+                Ok(None) => {}
+                Err(err) => {
+                    tracing::warn!(worker = %worker_id, error = %err, "claiming a job failed");
+                    self.pause(&mut stop).await;
+                    continue;
+                }
+            }
+            match self.store.claim_callback(&worker_id, self.lease_ms()).await {
+                Ok(Some(claimed)) => {
+                    self.deliver_callback(claimed.job, &worker_id, &stop).await;
+                    continue;
+                }
+                Ok(None) => {}
+                Err(err) => {
+                    tracing::warn!(worker = %worker_id, error = %err, "claiming a callback failed");
+                }
+            }
+            self.pause(&mut stop).await;
+        }
+        tracing::info!(worker = %worker_id, "job worker stopped");
+    }
+
+    /// Sleeps one poll interval, or less if asked to stop.
+    async fn pause(&self, stop: &mut watch::Receiver<bool>) {
+        tokio::select! {
+            _ = tokio::time::sleep(self.config.poll_interval) => {}
+            _ = stop.changed() => {}
+        }
+    }
+
+    async fn run_job(&self, job: Job, worker_id: &str, stop: &watch::Receiver<bool>) -> RunEnd {
+        tracing::info!(job = %job.id, worker = %worker_id, attempt = job.attempts, "job claimed");
+        let lease_lost = Arc::new(AtomicBool::new(false));
+        let renewer = self.spawn_renewer(&job.id, worker_id, Arc::clone(&lease_lost));
+        let end = self.work_items(&job, worker_id, stop, &lease_lost).await;
+        renewer.abort();
+        match end {
+            RunEnd::Finished => self.finish_job(&job, worker_id, None, stop).await,
+            RunEnd::Stopped => {
+                if let Err(err) = self.store.release_job(&job.id, worker_id).await {
+                    tracing::warn!(job = %job.id, error = %err, "could not release job on stop");
+                }
+                RunEnd::Stopped
+            }
+            other => other,
+        }
+    }
+
+    /// Renews the lease every `renew_every` until aborted; raises `lease_lost` if the
+    /// store says the lease is gone (the job was taken over or finished elsewhere).
+    fn spawn_renewer(
+        &self,
+        job_id: &str,
+        worker_id: &str,
+        lease_lost: Arc<AtomicBool>,
+    ) -> JoinHandle<()> {
+        let store = self.store.clone();
+        let job_id = job_id.to_owned();
+        let worker_id = worker_id.to_owned();
+        let lease_ms = self.lease_ms();
+        let every = self.config.renew_every;
+        tokio::spawn(async move {
+            let mut ticker = tokio::time::interval(every);
+            ticker.tick().await; // the first tick is immediate; the claim just set the lease
+            loop {
+                ticker.tick().await;
+                match store.renew_lease(&job_id, &worker_id, lease_ms).await {
+                    Ok(_) => {}
+                    Err(StoreError::LeaseLost { .. }) => {
+                        lease_lost.store(true, Ordering::SeqCst);
+                        tracing::warn!(job = %job_id, worker = %worker_id, "lease lost");
+                        return;
+                    }
+                    // A database hiccup: keep trying while the lease may still be valid.
+                    Err(err) => {
+                        tracing::warn!(job = %job_id, error = %err, "renewing lease failed")
+                    }
+                }
+            }
+        })
+    }
+
+    async fn work_items(
+        &self,
+        job: &Job,
+        worker_id: &str,
+        stop: &watch::Receiver<bool>,
+        lease_lost: &AtomicBool,
+    ) -> RunEnd {
+        // The request may no longer make sense to this version of the executor.
+        match self.executor.item_count(&job.kind, &job.request) {
+            Ok(count) if count == job.items_total => {}
+            Ok(count) => {
+                let error = format!(
+                    "request now has {count} items, but {} were counted when it was submitted",
+                    job.items_total
+                );
+                return self.finish_job(job, worker_id, Some(&error), stop).await;
+            }
+            Err(error) => return self.finish_job(job, worker_id, Some(&error), stop).await,
+        }
+        let done: HashSet<u64> = match self.store.result_indices(&job.id).await {
+            Ok(indices) => indices.into_iter().collect(),
+            Err(err) => {
+                tracing::warn!(job = %job.id, error = %err, "reading finished items failed");
+                return RunEnd::StoreTrouble;
+            }
+        };
+        if !done.is_empty() {
+            tracing::info!(job = %job.id, skipped = done.len(), "resuming job");
+        }
+        let kind: Arc<str> = Arc::from(job.kind.as_str());
+        let request = Arc::new(job.request.clone());
+        for index in (0..job.items_total).filter(|i| !done.contains(i)) {
+            if *stop.borrow() {
+                return RunEnd::Stopped;
+            }
+            if lease_lost.load(Ordering::SeqCst) {
+                return RunEnd::LeaseLost;
+            }
+            let executor = Arc::clone(&self.executor);
+            let (kind, request) = (Arc::clone(&kind), Arc::clone(&request));
+            let outcome = tokio::task::spawn_blocking(move || {
+                executor.execute_item(&kind, &request, index)
+            })
+            .await
+            .unwrap_or_else(|join_err| {
+                // A panicking item must not take the worker down: it becomes that item's
+                // error, like any other item that cannot be computed.
+                tracing::error!(job = %job.id, index, error = %join_err, "job item panicked");
+                Err(format!("internal error while computing item {index}"))
+            });
+            if let Err(err) = self.store.record_result(&job.id, index, &outcome).await {
+                // Leave the job: the lease runs out and a worker retries from here.
+                tracing::warn!(job = %job.id, index, error = %err, "storing a result failed");
+                return RunEnd::StoreTrouble;
+            }
+        }
+        RunEnd::Finished
+    }
+
+    /// Marks the job done (or failed with `error`) and delivers its callback if any.
+    async fn finish_job(
+        &self,
+        job: &Job,
+        worker_id: &str,
+        error: Option<&str>,
+        stop: &watch::Receiver<bool>,
+    ) -> RunEnd {
+        let finished = match error {
+            None => self.store.complete_job(&job.id, worker_id).await,
+            Some(error) => self.store.fail_job(&job.id, worker_id, error).await,
+        };
+        match finished {
+            Ok(job) => {
+                tracing::info!(job = %job.id, status = job.status.as_str(), "job finished");
+                if job.callback_status == CallbackStatus::Pending {
+                    self.deliver_callback(job, worker_id, stop).await;
+                } else if let Err(err) = self.store.release_finished(&job.id, worker_id).await {
+                    tracing::warn!(job = %job.id, error = %err, "releasing finished job failed");
+                }
+                RunEnd::Finished
+            }
+            Err(StoreError::LeaseLost { .. }) => RunEnd::LeaseLost,
+            Err(err) => {
+                tracing::warn!(job = %job.id, error = %err, "finishing job failed");
+                RunEnd::StoreTrouble
+            }
+        }
+    }
+
+    /// POSTs the completion notice, retrying with exponential backoff up to the policy's
+    /// attempt count (counted in the database, so a takeover does not start afresh).
+    async fn deliver_callback(&self, job: Job, worker_id: &str, stop: &watch::Receiver<bool>) {
+        let Some(url) = job.callback_url.clone() else {
+            return;
+        };
+        let body = callback_body(&job).to_string();
+        let policy = &self.config.callback;
+        let mut attempts = job.callback_attempts;
+        let mut backoff = policy.first_backoff;
+        while attempts < policy.max_attempts {
+            if attempts > job.callback_attempts {
+                // Retrying: wait, but not through a stop request.
+                let mut stop_rx = stop.clone();
+                tokio::select! {
+                    _ = tokio::time::sleep(backoff) => {}
+                    _ = stop_rx.changed() => {}
+                }
+                backoff = (backoff * 2).min(policy.max_backoff);
+            }
+            if *stop.borrow() {
+                // Leave it pending with no lease: the next worker anywhere delivers it.
+                let _ = self.store.release_finished(&job.id, worker_id).await;
+                return;
+            }
+            // Each attempt may take `timeout`; keep the lease ahead of it.
+            if self
+                .store
+                .renew_lease(&job.id, worker_id, self.lease_ms())
+                .await
+                .is_err()
+            {
+                return;
+            }
+            attempts += 1;
+            let outcome = callback::post_json(&url, body.as_bytes(), policy.timeout).await;
+            let (error, settled) = match &outcome {
+                Ok(_) => (None, Some(CallbackStatus::Delivered)),
+                Err(err) if attempts >= policy.max_attempts => {
+                    (Some(err.to_string()), Some(CallbackStatus::Failed))
+                }
+                Err(err) => (Some(err.to_string()), None),
+            };
+            tracing::info!(job = %job.id, attempt = attempts, error = ?error, "callback attempt");
+            match self
+                .store
+                .record_callback_attempt(&job.id, worker_id, error.as_deref(), settled)
+                .await
+            {
+                Ok(()) if settled.is_some() => return,
+                Ok(()) => {}
+                Err(err) => {
+                    tracing::warn!(job = %job.id, error = %err, "recording callback attempt failed");
+                    return;
+                }
+            }
+        }
+        // Attempts were already used up (by an earlier worker): settle it as failed.
+        let _ = self
+            .store
+            .record_callback_attempt(
+                &job.id,
+                worker_id,
+                job.callback_error.as_deref(),
+                Some(CallbackStatus::Failed),
+            )
+            .await;
+    }
+}
+
+/// The JSON POSTed to a callback URL.
+pub fn callback_body(job: &Job) -> Value {
+    json!({
+        "id": job.id,
+        "kind": job.kind,
+        "status": job.status,
+        "items_total": job.items_total,
+        "items_done": job.items_done,
+        "error": job.error,
+        "results": format!("/v1/jobs/{}/results", job.id),
+    })
+}
+
+/// True once the job will not change any more (finished, callback settled).
+pub fn is_settled(job: &Job) -> bool {
+    job.status.is_finished() && job.callback_status != CallbackStatus::Pending
+}

@@ -1,1 +1,346 @@
-//! Persistence on sqlx: SQLite by default, PostgreSQL by URL.
+//! Persistence on sqlx: a SQLite file by default, PostgreSQL by URL.
+//!
+//! Everything goes through sqlx's `Any` driver with runtime-checked `query()` calls (no
+//! compile-time macros: they would need a live database at build time), so one set of
+//! SQL serves both backends. Placeholders are `$1, $2, ...`, which both SQLite and
+//! PostgreSQL accept. The schema lives in `migrations/` and is applied when a [`Store`]
+//! is opened; see [`migrate`] for why that is safe with several replicas at once.
+//!
+//! Every query on tenant data filters by tenant id, so one tenant's rows are invisible to
+//! another: a lookup across tenants is indistinguishable from a lookup of a missing id.
+
+mod jobs;
+mod keys;
+pub mod migrate;
+mod profiles;
+
+pub use jobs::{
+    CallbackStatus, ClaimedCallback, DEFAULT_MAX_ATTEMPTS, Job, JobResult, JobStatus, NewJob,
+    ResultsPage,
+};
+pub use keys::{ApiKeyInfo, Authenticated, CreatedKey, Tenant};
+pub use profiles::{Profile, ProfileKind};
+
+use std::path::PathBuf;
+use std::str::FromStr;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use sqlx::any::{AnyPoolOptions, AnyRow};
+use sqlx::{AnyPool, Executor};
+
+/// The database URL used when none is given: a SQLite file in the working directory.
+pub const DEFAULT_DATABASE_URL: &str = "sqlite://ecoroute.db";
+
+/// How long a SQLite connection waits for the writer lock before giving up. SQLite has
+/// one writer at a time; the others queue behind this timeout instead of failing.
+const SQLITE_BUSY_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Everything that can go wrong in the store.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// The row does not exist, or belongs to another tenant (the two are not told apart).
+    #[error("{what} {id} not found")]
+    NotFound { what: &'static str, id: String },
+    /// An update named a version that is no longer current (someone else wrote first).
+    #[error("{what} {id} is at version {current}, not the expected version {expected}")]
+    VersionConflict {
+        what: &'static str,
+        id: String,
+        expected: i64,
+        current: i64,
+    },
+    /// A uniqueness rule or a state rule refused the change.
+    #[error("conflict: {0}")]
+    Conflict(String),
+    /// The caller passed something the store cannot accept.
+    #[error("invalid: {0}")]
+    Invalid(String),
+    /// The worker no longer holds the job's lease (it expired and someone else took it,
+    /// or the job finished).
+    #[error("lease on job {job_id} is not held by worker {worker_id}")]
+    LeaseLost { job_id: String, worker_id: String },
+    /// A stored value could not be read back (corrupt JSON, unknown status, ...).
+    #[error("corrupt row: {0}")]
+    Corrupt(String),
+    #[error("database: {0}")]
+    Database(#[from] sqlx::Error),
+    #[error("migration: {0}")]
+    Migrate(#[from] sqlx::migrate::MigrateError),
+    #[error("migration lock file {path}: {source}")]
+    MigrationLock {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// Which database is behind the `Any` pool. The SQL is shared except where the two
+/// differ on purpose (claiming jobs: `FOR UPDATE SKIP LOCKED` exists only on PostgreSQL).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    Sqlite,
+    Postgres,
+}
+
+impl Backend {
+    /// The backend a database URL names, by its scheme.
+    pub fn from_url(url: &str) -> Result<Backend, StoreError> {
+        if url.starts_with("sqlite:") {
+            Ok(Backend::Sqlite)
+        } else if url.starts_with("postgres://") || url.starts_with("postgresql://") {
+            Ok(Backend::Postgres)
+        } else {
+            Err(StoreError::Invalid(format!(
+                "database URL {:?} must start with sqlite: or postgres://",
+                redact_url(url)
+            )))
+        }
+    }
+}
+
+/// How a [`Store`] opens its pool.
+#[derive(Debug, Clone)]
+pub struct StoreOptions {
+    pub max_connections: u32,
+    /// Apply pending migrations on open (the default; a read-only tool might not want to).
+    pub migrate: bool,
+    pub acquire_timeout: Duration,
+}
+
+impl Default for StoreOptions {
+    fn default() -> Self {
+        StoreOptions {
+            max_connections: 8,
+            migrate: true,
+            acquire_timeout: Duration::from_secs(30),
+        }
+    }
+}
+
+/// A handle on the database: cheap to clone (the pool is shared).
+#[derive(Debug, Clone)]
+pub struct Store {
+    pool: AnyPool,
+    backend: Backend,
+    url: String,
+}
+
+impl Store {
+    /// Opens the database at `url` with default options and applies pending migrations.
+    /// A SQLite file is created if missing.
+    pub async fn connect(url: &str) -> Result<Store, StoreError> {
+        Store::connect_with(url, StoreOptions::default()).await
+    }
+
+    pub async fn connect_with(url: &str, options: StoreOptions) -> Result<Store, StoreError> {
+        sqlx::any::install_default_drivers();
+        let backend = Backend::from_url(url)?;
+        let url = match backend {
+            Backend::Sqlite => sqlite_url_creating_file(url),
+            Backend::Postgres => url.to_owned(),
+        };
+        let mut pool_options = AnyPoolOptions::new()
+            .max_connections(options.max_connections.max(1))
+            .acquire_timeout(options.acquire_timeout);
+        if backend == Backend::Sqlite {
+            if is_sqlite_memory(&url) {
+                // Every connection to `sqlite::memory:` is its own empty database: keep
+                // exactly one, forever, so the data outlives a single query.
+                pool_options = pool_options
+                    .max_connections(1)
+                    .min_connections(1)
+                    .idle_timeout(None)
+                    .max_lifetime(None);
+            }
+            pool_options = pool_options.after_connect(|conn, _meta| {
+                Box::pin(async move {
+                    // WAL lets readers proceed while the one writer writes; the busy
+                    // timeout makes a second writer wait instead of failing at once.
+                    // The timeout first: switching to WAL itself may wait for a lock.
+                    conn.execute(sqlx::AssertSqlSafe(format!(
+                        "PRAGMA busy_timeout = {}",
+                        SQLITE_BUSY_TIMEOUT.as_millis()
+                    )))
+                    .await?;
+                    conn.execute("PRAGMA journal_mode = WAL").await?;
+                    conn.execute("PRAGMA foreign_keys = ON").await?;
+                    Ok(())
+                })
+            });
+        }
+        let pool = pool_options.connect(&url).await?;
+        let store = Store { pool, backend, url };
+        if options.migrate {
+            store.migrate().await?;
+        }
+        Ok(store)
+    }
+
+    /// Applies pending migrations (see [`migrate`]).
+    pub async fn migrate(&self) -> Result<(), StoreError> {
+        migrate::run(self).await
+    }
+
+    pub fn backend(&self) -> Backend {
+        self.backend
+    }
+
+    /// The underlying pool, for tests and tools that need raw SQL.
+    pub fn pool(&self) -> &AnyPool {
+        &self.pool
+    }
+
+    /// Checks that the database answers (for readiness probes).
+    pub async fn ping(&self) -> Result<(), StoreError> {
+        sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
+    }
+
+    /// Closes every connection; waits for borrowed ones to come back.
+    pub async fn close(&self) {
+        self.pool.close().await;
+    }
+}
+
+/// Milliseconds since the Unix epoch, the unit of every timestamp in the schema.
+pub fn now_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| i64::try_from(d.as_millis()).unwrap_or(i64::MAX))
+        .unwrap_or(0)
+}
+
+/// A fresh application-made id (uuid v4, hyphenated).
+pub(crate) fn new_id() -> String {
+    uuid::Uuid::new_v4().to_string()
+}
+
+/// sqlx opens SQLite files read-write but refuses to create them unless asked
+/// (`mode=rwc`); the embedded default should just work on a fresh machine.
+fn sqlite_url_creating_file(url: &str) -> String {
+    if is_sqlite_memory(url) || url.contains("mode=") {
+        url.to_owned()
+    } else if url.contains('?') {
+        format!("{url}&mode=rwc")
+    } else {
+        format!("{url}?mode=rwc")
+    }
+}
+
+fn is_sqlite_memory(url: &str) -> bool {
+    url.contains(":memory:") || url.contains("mode=memory")
+}
+
+/// The file behind a SQLite URL (`sqlite://path/to.db?x=y` → `path/to.db`), if any.
+pub(crate) fn sqlite_path(url: &str) -> Option<PathBuf> {
+    if is_sqlite_memory(url) {
+        return None;
+    }
+    let rest = url
+        .strip_prefix("sqlite://")
+        .or_else(|| url.strip_prefix("sqlite:"))?;
+    let path = rest.split('?').next().unwrap_or(rest);
+    if path.is_empty() {
+        None
+    } else {
+        PathBuf::from_str(path).ok()
+    }
+}
+
+/// The URL with any password replaced, fit for error messages and logs.
+pub fn redact_url(url: &str) -> String {
+    match (url.find("://"), url.find('@')) {
+        (Some(scheme_end), Some(at)) if at > scheme_end => {
+            let userinfo = &url[scheme_end + 3..at];
+            match userinfo.split_once(':') {
+                Some((user, _password)) => {
+                    format!("{}{user}:***{}", &url[..scheme_end + 3], &url[at..])
+                }
+                None => url.to_owned(),
+            }
+        }
+        _ => url.to_owned(),
+    }
+}
+
+/// Reads a column, turning decode failures into [`StoreError::Corrupt`] naming it.
+pub(crate) fn col<T>(row: &AnyRow, name: &str) -> Result<T, StoreError>
+where
+    T: for<'r> sqlx::Decode<'r, sqlx::Any> + sqlx::Type<sqlx::Any>,
+{
+    use sqlx::Row;
+    row.try_get::<T, _>(name)
+        .map_err(|err| StoreError::Corrupt(format!("column {name}: {err}")))
+}
+
+/// Parses a JSON column.
+pub(crate) fn json_col(row: &AnyRow, name: &str) -> Result<serde_json::Value, StoreError> {
+    let text: String = col(row, name)?;
+    serde_json::from_str(&text)
+        .map_err(|err| StoreError::Corrupt(format!("column {name} is not JSON: {err}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn backend_is_chosen_by_scheme() {
+        assert_eq!(
+            Backend::from_url("sqlite://x.db").ok(),
+            Some(Backend::Sqlite)
+        );
+        assert_eq!(
+            Backend::from_url("postgres://u@h/db").ok(),
+            Some(Backend::Postgres)
+        );
+        assert!(matches!(
+            Backend::from_url("mysql://u:secret@h/db"),
+            Err(StoreError::Invalid(msg)) if msg.contains("***") && !msg.contains("secret")
+        ));
+    }
+
+    #[test]
+    fn sqlite_urls_create_their_file_unless_told_otherwise() {
+        assert_eq!(
+            sqlite_url_creating_file("sqlite://ecoroute.db"),
+            "sqlite://ecoroute.db?mode=rwc"
+        );
+        assert_eq!(
+            sqlite_url_creating_file("sqlite://a.db?cache=shared"),
+            "sqlite://a.db?cache=shared&mode=rwc"
+        );
+        assert_eq!(
+            sqlite_url_creating_file("sqlite://a.db?mode=ro"),
+            "sqlite://a.db?mode=ro"
+        );
+        assert_eq!(
+            sqlite_url_creating_file("sqlite::memory:"),
+            "sqlite::memory:"
+        );
+    }
+
+    #[test]
+    fn sqlite_path_strips_scheme_and_query() {
+        assert_eq!(
+            sqlite_path("sqlite://dir/e.db?mode=rwc"),
+            Some(PathBuf::from("dir/e.db"))
+        );
+        assert_eq!(
+            sqlite_path("sqlite:///abs/e.db"),
+            Some(PathBuf::from("/abs/e.db"))
+        );
+        assert_eq!(sqlite_path("sqlite::memory:"), None);
+    }
+
+    #[test]
+    fn passwords_are_redacted() {
+        assert_eq!(
+            redact_url("postgres://app:hunter2@db:5432/eco"),
+            "postgres://app:***@db:5432/eco"
+        );
+        assert_eq!(
+            redact_url("postgres://postgres@127.0.0.1/test"),
+            "postgres://postgres@127.0.0.1/test"
+        );
+    }
+}

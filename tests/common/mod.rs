@@ -1,0 +1,209 @@
+//! Test databases for both backends, and a job executor that does real work.
+//!
+//! SQLite: a fresh file in a temporary directory. PostgreSQL: a fresh schema
+//! (`ecoroute_test_<uuid>`) in the machine's database (`ECOROUTE_TEST_POSTGRES_URL`,
+//! default `postgres://postgres@127.0.0.1:5432/test`), selected with the connection
+//! option `search_path`, dropped by `cleanup`. A schema left behind by a failed test is
+//! recognisable by its prefix.
+
+#![allow(dead_code)] // each test binary uses its own part of this module
+
+use std::time::{Duration, Instant};
+
+use ecoroute::jobs::JobExecutor;
+use ecoroute::store::{Job, Store, StoreOptions};
+use serde_json::{Value, json};
+use sqlx::Connection;
+
+pub const DEFAULT_POSTGRES_URL: &str = "postgres://postgres@127.0.0.1:5432/test";
+
+pub fn postgres_url() -> String {
+    std::env::var("ECOROUTE_TEST_POSTGRES_URL").unwrap_or_else(|_| DEFAULT_POSTGRES_URL.into())
+}
+
+pub enum Place {
+    Sqlite(tempfile::TempDir),
+    Postgres { schema: String },
+}
+
+/// A database of its own for one test: `url` opens it, `store` is open on it.
+pub struct TestDb {
+    pub url: String,
+    pub store: Store,
+    pub place: Place,
+}
+
+pub fn test_options() -> StoreOptions {
+    StoreOptions {
+        max_connections: 4,
+        ..StoreOptions::default()
+    }
+}
+
+/// The URL of a fresh, empty database of either backend, without opening a store.
+pub async fn fresh_url(backend: &str) -> (String, Place) {
+    match backend {
+        "sqlite" => {
+            let dir = tempfile::tempdir().expect("temp dir");
+            let url = format!("sqlite://{}/ecoroute.db", dir.path().display());
+            (url, Place::Sqlite(dir))
+        }
+        "postgres" => {
+            let schema = format!("ecoroute_test_{}", uuid::Uuid::new_v4().simple());
+            let mut admin = sqlx::PgConnection::connect(&postgres_url())
+                .await
+                .expect("PostgreSQL at ECOROUTE_TEST_POSTGRES_URL must be reachable");
+            sqlx::query(sqlx::AssertSqlSafe(format!("CREATE SCHEMA {schema}")))
+                .execute(&mut admin)
+                .await
+                .expect("create schema");
+            let _ = admin.close().await;
+            let base = postgres_url();
+            let sep = if base.contains('?') { '&' } else { '?' };
+            (
+                format!("{base}{sep}options[search_path]={schema}"),
+                Place::Postgres { schema },
+            )
+        }
+        other => panic!("unknown backend {other}"),
+    }
+}
+
+impl TestDb {
+    pub async fn new(backend: &str) -> TestDb {
+        let (url, place) = fresh_url(backend).await;
+        let store = Store::connect_with(&url, test_options())
+            .await
+            .expect("open store");
+        TestDb { url, store, place }
+    }
+
+    pub async fn cleanup(self) {
+        self.store.close().await;
+        drop_place(self.place).await;
+    }
+}
+
+pub async fn drop_place(place: Place) {
+    if let Place::Postgres { schema } = place {
+        let mut admin = sqlx::PgConnection::connect(&postgres_url())
+            .await
+            .expect("connect for cleanup");
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "DROP SCHEMA IF EXISTS {schema} CASCADE"
+        )))
+        .execute(&mut admin)
+        .await
+        .expect("drop schema");
+        let _ = admin.close().await;
+    }
+}
+
+/// Runs an async test body against both backends, each in its own database.
+macro_rules! on_both_backends {
+    ($body:ident) => {
+        mod $body {
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn sqlite() {
+                let db = $crate::common::TestDb::new("sqlite").await;
+                super::$body(&db).await;
+                db.cleanup().await;
+            }
+
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn postgres() {
+                let db = $crate::common::TestDb::new("postgres").await;
+                super::$body(&db).await;
+                db.cleanup().await;
+            }
+        }
+    };
+}
+
+/// Factorises integers: item `i` of `{"numbers": [...]}` is the prime factorisation of
+/// `numbers[i]`, or an error for a number below 2. `delay_ms` slows each item down, to
+/// give tests time to interrupt a job.
+pub struct FactorExecutor;
+
+fn numbers(request: &Value) -> Result<&Vec<Value>, String> {
+    request
+        .get("numbers")
+        .and_then(Value::as_array)
+        .ok_or_else(|| "request needs a \"numbers\" array".to_owned())
+}
+
+pub fn factorise(mut n: u64) -> Vec<u64> {
+    let mut factors = Vec::new();
+    let mut p = 2;
+    while p * p <= n {
+        while n.is_multiple_of(p) {
+            factors.push(p);
+            n /= p;
+        }
+        p += 1;
+    }
+    if n > 1 {
+        factors.push(n);
+    }
+    factors
+}
+
+impl JobExecutor for FactorExecutor {
+    fn item_count(&self, kind: &str, request: &Value) -> Result<u64, String> {
+        if kind != "factor" {
+            return Err(format!("unknown job kind {kind:?}"));
+        }
+        Ok(numbers(request)?.len() as u64)
+    }
+
+    fn execute_item(&self, _kind: &str, request: &Value, index: u64) -> Result<Value, String> {
+        if let Some(delay) = request.get("delay_ms").and_then(Value::as_u64) {
+            std::thread::sleep(Duration::from_millis(delay));
+        }
+        let n = numbers(request)?
+            .get(index as usize)
+            .and_then(Value::as_u64)
+            .ok_or_else(|| format!("numbers[{index}] is not a non-negative integer"))?;
+        if n < 2 {
+            return Err(format!("{n} has no prime factorisation"));
+        }
+        Ok(json!({ "n": n, "factors": factorise(n) }))
+    }
+}
+
+/// Polls the job until `done` says so or `timeout` passes (then panics with the job).
+pub async fn wait_for_job(
+    store: &Store,
+    tenant_id: &str,
+    job_id: &str,
+    timeout: Duration,
+    done: impl Fn(&Job) -> bool,
+) -> Job {
+    let start = Instant::now();
+    loop {
+        let job = store.get_job(tenant_id, job_id).await.expect("get job");
+        if done(&job) {
+            return job;
+        }
+        assert!(
+            start.elapsed() < timeout,
+            "job did not reach the expected state within {timeout:?}: {job:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+}
+
+/// Every result row of a job as `(idx, rows with that idx)`, straight from the table.
+pub async fn result_counts(store: &Store, job_id: &str) -> Vec<(i64, i64)> {
+    use sqlx::Row;
+    let rows = sqlx::query(
+        "SELECT idx, COUNT(*) AS n FROM job_results WHERE job_id = $1 GROUP BY idx ORDER BY idx",
+    )
+    .bind(job_id)
+    .fetch_all(store.pool())
+    .await
+    .expect("count results");
+    rows.iter()
+        .map(|r| (r.get::<i64, _>("idx"), r.get::<i64, _>("n")))
+        .collect()
+}
