@@ -3,9 +3,14 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
-pub mod keys;
-
 use clap::{Parser, Subcommand};
+
+pub mod calibrate;
+pub mod cycle;
+pub mod keys;
+pub mod openapi;
+pub mod trace_csv;
+pub mod vehicle_arg;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -20,6 +25,12 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Energy of a drive trace (CSV) for a vehicle.
+    Cycle(cycle::CycleArgs),
+    /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
+    Calibrate(calibrate::CalibrateArgs),
+    /// Print the HTTP API's OpenAPI document (YAML; `--json` for JSON).
+    Openapi(openapi::Args),
     /// Manage tenants' API keys (create, revoke, list).
     Keys(keys::Args),
 }
@@ -28,6 +39,9 @@ pub enum Command {
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Cycle(args) => cycle::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
+        Command::Openapi(args) => openapi::run(args),
         Command::Keys(args) => keys::run(args),
     }
 }
