@@ -31,6 +31,7 @@ fn fast_runner_config(name: &str) -> RunnerConfig {
         lease: Duration::from_millis(1500),
         renew_every: Duration::from_millis(300),
         poll_interval: Duration::from_millis(50),
+        item_pause: Duration::ZERO,
         callback: CallbackPolicy {
             max_attempts: 3,
             first_backoff: Duration::from_millis(50),

@@ -19,6 +19,7 @@ pub mod coords;
 pub mod docs;
 pub mod error;
 pub mod extract;
+pub mod fleet;
 pub mod middleware;
 pub mod native;
 pub mod ops;
@@ -45,9 +46,15 @@ const REQUEST_ID: &str = "x-request-id";
 /// The routes that do routing work: shed, bounded in time and body size. Another
 /// component's work endpoints merge in here, before the layers.
 pub fn work_routes(state: &AppState) -> Router<AppState> {
+    work_routes_with(state, Router::new())
+}
+
+/// [`work_routes`] plus `extra` (another component's endpoints), under the same layers.
+pub fn work_routes_with(state: &AppState, extra: Router<AppState>) -> Router<AppState> {
     Router::new()
         .merge(native::routes())
         .merge(osrm::routes())
+        .merge(extra)
         .layer(DefaultBodyLimit::max(state.limits.max_body_bytes))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
@@ -61,6 +68,11 @@ pub fn work_routes(state: &AppState) -> Router<AppState> {
 
 /// The whole service, ready for `axum::serve` or `tower::ServiceExt::oneshot`.
 pub fn app(state: AppState) -> Router {
+    app_with(state, Router::new())
+}
+
+/// [`app`] with `extra` work routes (persistence adds its `/v1` endpoints here).
+pub fn app_with(state: AppState, extra: Router<AppState>) -> Router {
     // Install the recorder before the first request records anything.
     let _ = middleware::prometheus();
     let request_id = HeaderName::from_static(REQUEST_ID);
@@ -80,7 +92,7 @@ pub fn app(state: AppState) -> Router {
     Router::new()
         .merge(ops::routes())
         .merge(docs::routes())
-        .merge(work_routes(&state))
+        .merge(work_routes_with(&state, extra))
         .fallback(ops::not_found)
         .method_not_allowed_fallback(ops::method_not_allowed)
         .layer(axum::middleware::from_fn(middleware::record_metrics))

@@ -11,6 +11,7 @@ pub mod keys;
 pub mod openapi;
 pub mod trace_csv;
 pub mod vehicle_arg;
+pub mod worker;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -33,6 +34,8 @@ pub enum Command {
     Openapi(openapi::Args),
     /// Manage tenants' API keys (create, revoke, list).
     Keys(keys::Args),
+    /// Run fleet jobs from the database queue (no HTTP).
+    Worker(worker::Args),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -43,5 +46,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Openapi(args) => openapi::run(args),
         Command::Keys(args) => keys::run(args),
+        Command::Worker(args) => worker::run(args),
     }
 }

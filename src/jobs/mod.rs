@@ -12,6 +12,7 @@
 //! A process killed outright leaves its leases to expire; then any replica takes over.
 
 pub mod callback;
+pub mod executor;
 
 use std::collections::HashSet;
 use std::sync::Arc;
@@ -72,6 +73,9 @@ pub struct RunnerConfig {
     pub renew_every: Duration,
     /// Sleep between polls of an empty queue.
     pub poll_interval: Duration,
+    /// Pause after each item, to keep batch work from starving request serving on a
+    /// replica that does both (zero: none).
+    pub item_pause: Duration,
     pub callback: CallbackPolicy,
 }
 
@@ -83,13 +87,14 @@ impl Default for RunnerConfig {
             lease: Duration::from_secs(30),
             renew_every: Duration::from_secs(10),
             poll_interval: Duration::from_millis(500),
+            item_pause: Duration::ZERO,
             callback: CallbackPolicy::default(),
         }
     }
 }
 
 /// The worker pool. See the module documentation.
-pub struct JobRunner<E: JobExecutor> {
+pub struct JobRunner<E: JobExecutor + ?Sized> {
     store: Store,
     executor: Arc<E>,
     config: RunnerConfig,
@@ -127,7 +132,7 @@ enum RunEnd {
     StoreTrouble,
 }
 
-impl<E: JobExecutor> JobRunner<E> {
+impl<E: JobExecutor + ?Sized> JobRunner<E> {
     pub fn new(store: Store, executor: Arc<E>, config: RunnerConfig) -> Self {
         JobRunner {
             store,
@@ -310,6 +315,13 @@ impl<E: JobExecutor> JobRunner<E> {
                 // Leave the job: the lease runs out and a worker retries from here.
                 tracing::warn!(job = %job.id, index, error = %err, "storing a result failed");
                 return RunEnd::StoreTrouble;
+            }
+            if !self.config.item_pause.is_zero() {
+                let mut stop = stop.clone();
+                tokio::select! {
+                    _ = tokio::time::sleep(self.config.item_pause) => {}
+                    _ = stop.changed() => {}
+                }
             }
         }
         RunEnd::Finished

@@ -1,0 +1,207 @@
+//! `POST /v1/jobs`, `GET /v1/jobs`, `GET /v1/jobs/{id}`, `GET /v1/jobs/{id}/results`.
+
+use axum::Extension;
+use axum::Json;
+use axum::extract::{Path, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+use super::profiles::{tenant, validated};
+use super::{Fleet, store_error};
+use crate::api::error::ApiError;
+use crate::api::extract::{ApiJson, ApiQuery};
+use crate::api::state::Caller;
+use crate::powertrain;
+use crate::store::{DEFAULT_MAX_ATTEMPTS, Job, NewJob, ProfileKind, StoreError};
+
+/// Newest jobs listed by `GET /v1/jobs`.
+const LIST_LIMIT: u32 = 100;
+const DEFAULT_PAGE: u32 = 100;
+
+fn job_view(job: &Job) -> Value {
+    let fraction = if job.items_total == 0 {
+        1.0
+    } else {
+        job.items_done as f64 / job.items_total as f64
+    };
+    json!({
+        "id": job.id,
+        "kind": job.kind,
+        "status": job.status,
+        "progress": {
+            "done": job.items_done,
+            "total": job.items_total,
+            "fraction": fraction,
+        },
+        "error": job.error,
+        "attempts": job.attempts,
+        "callback": job.callback_url.as_ref().map(|url| json!({
+            "url": url,
+            "status": job.callback_status,
+            "attempts": job.callback_attempts,
+            "error": job.callback_error,
+        })),
+        "created_ms": job.created_ms,
+        "started_ms": job.started_ms,
+        "finished_ms": job.finished_ms,
+        "results": format!("/v1/jobs/{}/results", job.id),
+    })
+}
+
+/// Replaces a vehicle named by preset or stored id with its full document, so the job
+/// runs on the profile as it is now, whichever replica takes it.
+async fn resolve_vehicle(
+    fleet: &Fleet,
+    tenant: &str,
+    request: &mut serde_json::Map<String, Value>,
+) -> Result<(), ApiError> {
+    let document = match request.get("vehicle") {
+        None => return Ok(()),
+        Some(Value::String(name)) => match powertrain::presets::get(name) {
+            Some(vehicle) => serde_json::to_value(vehicle)
+                .map_err(|err| ApiError::internal(format!("cannot serialize preset: {err}")))?,
+            None => match fleet
+                .store
+                .get_profile(ProfileKind::Vehicle, tenant, name)
+                .await
+            {
+                Ok(profile) => profile.document,
+                Err(StoreError::NotFound { .. }) => {
+                    return Err(ApiError::not_found(format!(
+                        "unknown vehicle `{name}`: presets are {}",
+                        powertrain::presets::names().join(", ")
+                    )));
+                }
+                Err(err) => return Err(store_error(err)),
+            },
+        },
+        Some(inline) => validated(ProfileKind::Vehicle, inline)?,
+    };
+    request.insert("vehicle".into(), document);
+    Ok(())
+}
+
+pub async fn submit(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    ApiJson(body): ApiJson<Value>,
+) -> Result<Response, ApiError> {
+    let tenant = tenant(caller)?;
+    let Value::Object(mut request) = body else {
+        return Err(ApiError::invalid_parameter("a job is a JSON object"));
+    };
+    let kind = match request.remove("kind") {
+        Some(Value::String(kind)) => kind,
+        _ => {
+            return Err(ApiError::invalid_parameter(
+                "kind: required, a string (e.g. \"cycles\")",
+            ));
+        }
+    };
+    let callback_url = match request.remove("callback_url") {
+        None | Some(Value::Null) => None,
+        Some(Value::String(url)) => Some(url),
+        Some(_) => {
+            return Err(ApiError::invalid_parameter(
+                "callback_url: must be a string",
+            ));
+        }
+    };
+    resolve_vehicle(&fleet, &tenant, &mut request).await?;
+    let request = Value::Object(request);
+    let executor = fleet.executor.clone();
+    let items_total = executor
+        .item_count(&kind, &request)
+        .map_err(ApiError::invalid_parameter)?;
+    let job = fleet
+        .store
+        .enqueue_job(&NewJob {
+            tenant_id: tenant,
+            kind,
+            request,
+            items_total,
+            callback_url,
+            max_attempts: DEFAULT_MAX_ATTEMPTS,
+        })
+        .await
+        .map_err(store_error)?;
+    let mut response = (StatusCode::ACCEPTED, Json(job_view(&job))).into_response();
+    if let Ok(location) = HeaderValue::from_str(&format!("/v1/jobs/{}", job.id)) {
+        response.headers_mut().insert(header::LOCATION, location);
+    }
+    Ok(response)
+}
+
+pub async fn list(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+) -> Result<Json<Value>, ApiError> {
+    let tenant = tenant(caller)?;
+    let jobs = fleet
+        .store
+        .list_jobs(&tenant, LIST_LIMIT)
+        .await
+        .map_err(store_error)?;
+    Ok(Json(
+        json!({ "jobs": jobs.iter().map(job_view).collect::<Vec<_>>() }),
+    ))
+}
+
+pub async fn status(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    Path(id): Path<String>,
+) -> Result<Json<Value>, ApiError> {
+    let tenant = tenant(caller)?;
+    let job = fleet
+        .store
+        .get_job(&tenant, &id)
+        .await
+        .map_err(store_error)?;
+    Ok(Json(job_view(&job)))
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResultsQuery {
+    /// Results with an index above this one (the `next` link sets it).
+    pub after: Option<u64>,
+    pub limit: Option<u32>,
+}
+
+pub async fn results(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    Path(id): Path<String>,
+    ApiQuery(query): ApiQuery<ResultsQuery>,
+) -> Result<Json<Value>, ApiError> {
+    let tenant = tenant(caller)?;
+    let max = fleet.config.max_results_page.max(1);
+    let limit = query.limit.unwrap_or(DEFAULT_PAGE.min(max));
+    if limit == 0 || limit > max {
+        return Err(ApiError::invalid_parameter(format!(
+            "limit: must be 1 to {max}, not {limit}"
+        )));
+    }
+    let job = fleet
+        .store
+        .get_job(&tenant, &id)
+        .await
+        .map_err(store_error)?;
+    let page = fleet
+        .store
+        .list_results(&tenant, &id, query.after, limit)
+        .await
+        .map_err(store_error)?;
+    let next = page
+        .next_after_index
+        .map(|after| format!("/v1/jobs/{id}/results?after={after}&limit={limit}"));
+    Ok(Json(json!({
+        "id": id,
+        "status": job.status,
+        "results": page.results,
+        "next": next,
+    })))
+}

@@ -1,0 +1,190 @@
+//! What a fleet integrates with: API keys and tenants, stored vehicle and driver
+//! profiles, and durable batch jobs, all on [`crate::store`].
+//!
+//! [`Fleet::routes`] gives the endpoints (merged into the app with
+//! [`crate::api::app_with`]); [`Fleet::layer`] wraps the whole app in the authentication
+//! middleware that puts a [`Caller`] into every request with a valid key, answers 401 to
+//! requests that need one and 429 (with `Retry-After`) past a key's rate limit;
+//! [`Fleet::attach`] registers the store as the app's [`ProfileSource`] and readiness
+//! check, so routes, matrices and cycles resolve stored ids like presets.
+//!
+//! Tenant isolation: every lookup carries the caller's tenant id into the SQL, so another
+//! tenant's profile or job answers 404, exactly like an id that never existed.
+
+mod auth;
+mod jobs;
+mod profiles;
+
+use std::sync::Arc;
+
+use axum::Router;
+use axum::http::StatusCode;
+use axum::routing::{get, post, put};
+
+pub use auth::RateLimiter;
+
+use super::error::ApiError;
+use super::state::{AppState, BoxFuture, Caller, ProfileKind, ProfileSource, ReadinessCheck};
+use crate::jobs::JobExecutor;
+use crate::store::{self, Store, StoreError};
+
+/// Policy of the fleet endpoints (each a `serve` flag).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetConfig {
+    /// Whether routing, matrix, cycle and OSRM endpoints need a key too (profile writes
+    /// and jobs always do).
+    pub require_key_for_routing: bool,
+    /// Requests per minute per key; 0 turns the limit off.
+    pub rate_limit_per_minute: u32,
+    /// Requests a key may make at once above the steady rate.
+    pub rate_limit_burst: u32,
+    /// Most results in one page of `GET /v1/jobs/{id}/results`.
+    pub max_results_page: u32,
+}
+
+impl Default for FleetConfig {
+    fn default() -> Self {
+        FleetConfig {
+            require_key_for_routing: false,
+            rate_limit_per_minute: 600,
+            rate_limit_burst: 60,
+            max_results_page: 1000,
+        }
+    }
+}
+
+/// The fleet part of the service. Cheap to clone.
+#[derive(Clone)]
+pub struct Fleet {
+    pub store: Store,
+    pub config: Arc<FleetConfig>,
+    limiter: Arc<RateLimiter>,
+    executor: Arc<dyn JobExecutor>,
+}
+
+impl Fleet {
+    /// `executor` decides at submission which jobs are valid and how many items they hold
+    /// (the workers of [`crate::jobs::JobRunner`] then run them with the same executor).
+    pub fn new(store: Store, config: FleetConfig, executor: Arc<dyn JobExecutor>) -> Fleet {
+        let limiter = RateLimiter::new(config.rate_limit_per_minute, config.rate_limit_burst);
+        Fleet {
+            store,
+            config: Arc::new(config),
+            limiter: Arc::new(limiter),
+            executor,
+        }
+    }
+
+    /// The fleet endpoints, to pass to [`crate::api::app_with`].
+    pub fn routes(&self) -> Router<AppState> {
+        Router::new()
+            .route("/v1/vehicles", post(profiles::create_vehicle))
+            .route(
+                "/v1/vehicles/{id}",
+                put(profiles::update_vehicle).delete(profiles::delete_vehicle),
+            )
+            .route("/v1/drivers", post(profiles::create_driver))
+            .route(
+                "/v1/drivers/{id}",
+                put(profiles::update_driver).delete(profiles::delete_driver),
+            )
+            .route("/v1/jobs", post(jobs::submit).get(jobs::list))
+            .route("/v1/jobs/{id}", get(jobs::status))
+            .route("/v1/jobs/{id}/results", get(jobs::results))
+            .with_state(self.clone())
+    }
+
+    /// Registers the store for stored-profile lookups and `/ready`.
+    pub fn attach(&self, state: AppState) -> AppState {
+        state
+            .with_profile_source(Arc::new(self.clone()))
+            .with_readiness_check(Arc::new(self.clone()))
+    }
+
+    /// Wraps the finished app in the authentication and rate-limit middleware.
+    pub fn layer(&self, app: Router) -> Router {
+        app.layer(axum::middleware::from_fn_with_state(
+            self.clone(),
+            auth::authenticate,
+        ))
+    }
+
+    /// The whole service with the fleet endpoints: what `serve` runs.
+    pub fn app(&self, state: AppState) -> Router {
+        let state = self.attach(state);
+        self.layer(super::app_with(state, self.routes()))
+    }
+}
+
+impl ProfileSource for Fleet {
+    fn document(
+        &self,
+        caller: &Caller,
+        kind: ProfileKind,
+        id: &str,
+    ) -> BoxFuture<'_, Result<Option<serde_json::Value>, ApiError>> {
+        let tenant = caller.tenant_id.clone();
+        let id = id.to_owned();
+        Box::pin(async move {
+            // An anonymous caller owns no stored profiles.
+            let Some(tenant) = tenant else {
+                return Ok(None);
+            };
+            match self.store.get_profile(store_kind(kind), &tenant, &id).await {
+                Ok(profile) => Ok(Some(profile.document)),
+                Err(StoreError::NotFound { .. }) => Ok(None),
+                Err(err) => Err(store_error(err)),
+            }
+        })
+    }
+}
+
+impl ReadinessCheck for Fleet {
+    fn name(&self) -> &str {
+        "database"
+    }
+
+    fn check(&self) -> BoxFuture<'_, Result<(), String>> {
+        Box::pin(async move { self.store.ping().await.map_err(|err| err.to_string()) })
+    }
+}
+
+fn store_kind(kind: ProfileKind) -> store::ProfileKind {
+    match kind {
+        ProfileKind::Vehicle => store::ProfileKind::Vehicle,
+        ProfileKind::Driver => store::ProfileKind::Driver,
+    }
+}
+
+/// Error codes of the fleet endpoints (besides the shared ones).
+pub mod codes {
+    pub const UNAUTHORIZED: &str = "Unauthorized";
+    pub const RATE_LIMITED: &str = "RateLimited";
+    pub const VERSION_CONFLICT: &str = "VersionConflict";
+    pub const PRECONDITION_REQUIRED: &str = "PreconditionRequired";
+    pub const CONFLICT: &str = "Conflict";
+}
+
+/// The HTTP answer for a store error. Database trouble is logged, not shown.
+fn store_error(err: StoreError) -> ApiError {
+    match err {
+        StoreError::NotFound { .. } => ApiError::not_found(err.to_string()),
+        StoreError::VersionConflict { .. } => ApiError::new(
+            StatusCode::PRECONDITION_FAILED,
+            codes::VERSION_CONFLICT,
+            err.to_string(),
+        ),
+        StoreError::Invalid(message) => ApiError::invalid_parameter(message),
+        StoreError::Conflict(message) => {
+            ApiError::new(StatusCode::CONFLICT, codes::CONFLICT, message)
+        }
+        other => {
+            tracing::error!(error = %other, "store failed");
+            ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                super::error::codes::NOT_READY,
+                "the database is not available; retry later",
+            )
+        }
+    }
+}

@@ -1,0 +1,260 @@
+//! `POST /v1/vehicles`, `PUT`/`DELETE /v1/vehicles/{id}` and the same for drivers.
+//! (`GET` of presets and stored profiles is the native API's, through [`super::Fleet`]
+//! as its profile source.)
+//!
+//! Bodies are what `GET` returns — `{"name", "document", ...}`; `id`, `preset` and
+//! `version` may be present and are ignored by `POST` — so a preset fetched with `GET`
+//! can be posted back as a tenant's own profile. `document` is validated exactly like a
+//! preset (`powertrain::Vehicle` / `synth::Driver`, unknown fields refused, every range
+//! checked) and stored in its canonical form.
+//!
+//! Lost updates: each profile has a `version` (also its `ETag`, `"3"`). `PUT` needs
+//! `If-Match: "3"` or `"version": 3` in the body and answers 412 `VersionConflict` when
+//! someone else wrote first, 428 when it names no version. `DELETE` honours `If-Match`.
+
+use axum::Extension;
+use axum::Json;
+use axum::extract::{Path, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+
+use super::{Fleet, codes, store_error};
+use crate::api::error::ApiError;
+use crate::api::extract::ApiJson;
+use crate::api::state::Caller;
+use crate::powertrain::Vehicle;
+use crate::store::{Profile, ProfileKind};
+use crate::synth::Driver;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileBody {
+    pub name: String,
+    pub document: serde_json::Value,
+    /// As `GET` returns it; accepted so that a GET answer posts back, then ignored.
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub id: Option<String>,
+    /// As `GET` returns it; ignored (what is stored is never a preset).
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub preset: Option<bool>,
+    /// For `PUT`: the version this update is based on (instead of `If-Match`).
+    #[serde(default)]
+    pub version: Option<i64>,
+}
+
+/// A stored profile as the API shows it.
+#[derive(Debug, Serialize)]
+pub struct StoredProfile {
+    pub id: String,
+    pub name: String,
+    pub preset: bool,
+    pub version: i64,
+    pub document: serde_json::Value,
+    pub created_ms: i64,
+    pub updated_ms: i64,
+}
+
+fn shown(profile: Profile) -> StoredProfile {
+    StoredProfile {
+        id: profile.id,
+        name: profile.name,
+        preset: false,
+        version: profile.version,
+        document: profile.document,
+        created_ms: profile.created_ms,
+        updated_ms: profile.updated_ms,
+    }
+}
+
+/// The document checked like a preset, in canonical form.
+pub fn validated(
+    kind: ProfileKind,
+    document: &serde_json::Value,
+) -> Result<serde_json::Value, ApiError> {
+    let invalid = |err: String| ApiError::invalid_parameter(format!("document: {err}"));
+    let canonical = match kind {
+        ProfileKind::Vehicle => {
+            let vehicle: Vehicle =
+                serde_json::from_value(document.clone()).map_err(|e| invalid(e.to_string()))?;
+            vehicle.validate().map_err(|e| invalid(e.to_string()))?;
+            serde_json::to_value(&vehicle)
+        }
+        ProfileKind::Driver => {
+            let driver: Driver =
+                serde_json::from_value(document.clone()).map_err(|e| invalid(e.to_string()))?;
+            driver.validate().map_err(|e| invalid(e.to_string()))?;
+            serde_json::to_value(&driver)
+        }
+    };
+    canonical.map_err(|err| ApiError::internal(format!("cannot serialize the profile: {err}")))
+}
+
+/// The tenant of the caller; the auth layer lets no keyless write through, this is the
+/// guard for an app assembled without it.
+pub(super) fn tenant(caller: Option<Extension<Caller>>) -> Result<String, ApiError> {
+    caller
+        .and_then(|Extension(caller)| caller.tenant_id)
+        .ok_or_else(|| {
+            ApiError::new(
+                StatusCode::UNAUTHORIZED,
+                codes::UNAUTHORIZED,
+                "this endpoint needs `Authorization: Bearer KEY`",
+            )
+        })
+}
+
+fn etag(version: i64) -> HeaderValue {
+    HeaderValue::from_str(&format!("\"{version}\"")).unwrap_or(HeaderValue::from_static("\"0\""))
+}
+
+/// The version an `If-Match` header names: `None` without one (or for `*`).
+fn if_match(headers: &HeaderMap) -> Result<Option<i64>, ApiError> {
+    let Some(value) = headers.get(header::IF_MATCH) else {
+        return Ok(None);
+    };
+    let text = value.to_str().unwrap_or("").trim();
+    if text == "*" {
+        return Ok(None);
+    }
+    let bare = text.trim_start_matches("W/").trim_matches('"');
+    bare.parse::<i64>().map(Some).map_err(|_| {
+        ApiError::invalid_parameter(format!(
+            "If-Match {text:?} is not an ETag of this API (a quoted version, e.g. \"3\")"
+        ))
+    })
+}
+
+fn answer(status: StatusCode, kind: ProfileKind, profile: Profile) -> Response {
+    let version = profile.version;
+    let location = format!("/v1/{}s/{}", kind.noun(), profile.id);
+    let mut response = (status, Json(shown(profile))).into_response();
+    let headers = response.headers_mut();
+    headers.insert(header::ETAG, etag(version));
+    if let Ok(location) = HeaderValue::from_str(&location) {
+        headers.insert(header::LOCATION, location);
+    }
+    response
+}
+
+async fn create(
+    fleet: Fleet,
+    caller: Option<Extension<Caller>>,
+    kind: ProfileKind,
+    body: ProfileBody,
+) -> Result<Response, ApiError> {
+    let tenant = tenant(caller)?;
+    let document = validated(kind, &body.document)?;
+    let profile = fleet
+        .store
+        .create_profile(kind, &tenant, &body.name, &document)
+        .await
+        .map_err(store_error)?;
+    Ok(answer(StatusCode::CREATED, kind, profile))
+}
+
+async fn update(
+    fleet: Fleet,
+    caller: Option<Extension<Caller>>,
+    kind: ProfileKind,
+    id: String,
+    headers: HeaderMap,
+    body: ProfileBody,
+) -> Result<Response, ApiError> {
+    let tenant = tenant(caller)?;
+    let expected = match (if_match(&headers)?, body.version) {
+        (Some(a), Some(b)) if a != b => {
+            return Err(ApiError::invalid_parameter(format!(
+                "If-Match names version {a} but the body says {b}"
+            )));
+        }
+        (Some(v), _) | (None, Some(v)) => v,
+        (None, None) => {
+            return Err(ApiError::new(
+                StatusCode::PRECONDITION_REQUIRED,
+                codes::PRECONDITION_REQUIRED,
+                "an update must name the version it changes: If-Match: \"N\" or \"version\": N",
+            ));
+        }
+    };
+    let document = validated(kind, &body.document)?;
+    let profile = fleet
+        .store
+        .update_profile(kind, &tenant, &id, expected, &body.name, &document)
+        .await
+        .map_err(store_error)?;
+    Ok(answer(StatusCode::OK, kind, profile))
+}
+
+async fn delete(
+    fleet: Fleet,
+    caller: Option<Extension<Caller>>,
+    kind: ProfileKind,
+    id: String,
+    headers: HeaderMap,
+) -> Result<StatusCode, ApiError> {
+    let tenant = tenant(caller)?;
+    let expected = if_match(&headers)?;
+    fleet
+        .store
+        .delete_profile(kind, &tenant, &id, expected)
+        .await
+        .map_err(store_error)?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
+pub async fn create_vehicle(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    ApiJson(body): ApiJson<ProfileBody>,
+) -> Result<Response, ApiError> {
+    create(fleet, caller, ProfileKind::Vehicle, body).await
+}
+
+pub async fn create_driver(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    ApiJson(body): ApiJson<ProfileBody>,
+) -> Result<Response, ApiError> {
+    create(fleet, caller, ProfileKind::Driver, body).await
+}
+
+pub async fn update_vehicle(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+    ApiJson(body): ApiJson<ProfileBody>,
+) -> Result<Response, ApiError> {
+    update(fleet, caller, ProfileKind::Vehicle, id, headers, body).await
+}
+
+pub async fn update_driver(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+    ApiJson(body): ApiJson<ProfileBody>,
+) -> Result<Response, ApiError> {
+    update(fleet, caller, ProfileKind::Driver, id, headers, body).await
+}
+
+pub async fn delete_vehicle(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<StatusCode, ApiError> {
+    delete(fleet, caller, ProfileKind::Vehicle, id, headers).await
+}
+
+pub async fn delete_driver(
+    State(fleet): State<Fleet>,
+    caller: Option<Extension<Caller>>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<StatusCode, ApiError> {
+    delete(fleet, caller, ProfileKind::Driver, id, headers).await
+}

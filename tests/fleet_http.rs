@@ -1,0 +1,395 @@
+//! The fleet endpoints in-process (tower oneshot) on both backends: keys, tenant
+//! isolation, stored profiles with versions, jobs run by real workers, rate limits.
+
+#[macro_use]
+mod common;
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::Router;
+use axum::body::Body;
+use axum::http::{HeaderMap, Method, Request, StatusCode, header};
+use common::TestDb;
+use ecoroute::api::fleet::{Fleet, FleetConfig};
+use ecoroute::api::{AppState, Limits};
+use ecoroute::graph::RoadGraph;
+use ecoroute::jobs::executor::FleetExecutor;
+use ecoroute::jobs::{JobExecutor, JobRunner, RunnerConfig};
+use serde_json::{Value, json};
+use tower::ServiceExt;
+
+fn app(db: &TestDb, config: FleetConfig) -> Router {
+    let state = AppState::new(Arc::new(RoadGraph::default()), Limits::default(), "empty");
+    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor);
+    Fleet::new(db.store.clone(), config, executor).app(state)
+}
+
+async fn call(
+    app: &Router,
+    method: Method,
+    uri: &str,
+    key: Option<&str>,
+    headers: &[(header::HeaderName, &str)],
+    body: Option<Value>,
+) -> (StatusCode, HeaderMap, Value) {
+    let mut request = Request::builder().method(method).uri(uri);
+    if let Some(key) = key {
+        request = request.header(header::AUTHORIZATION, format!("Bearer {key}"));
+    }
+    for (name, value) in headers {
+        request = request.header(name, *value);
+    }
+    let request = match body {
+        Some(body) => request
+            .header(header::CONTENT_TYPE, "application/json")
+            .body(Body::from(body.to_string())),
+        None => request.body(Body::empty()),
+    }
+    .expect("request");
+    let response = app
+        .clone()
+        .oneshot(request)
+        .await
+        .expect("router never fails");
+    let status = response.status();
+    let headers = response.headers().clone();
+    let bytes = axum::body::to_bytes(response.into_body(), usize::MAX)
+        .await
+        .expect("body");
+    let value = if bytes.is_empty() {
+        Value::Null
+    } else {
+        serde_json::from_slice(&bytes).unwrap_or_else(|_| json!(String::from_utf8_lossy(&bytes)))
+    };
+    (status, headers, value)
+}
+
+fn open() -> FleetConfig {
+    FleetConfig {
+        rate_limit_per_minute: 0,
+        ..FleetConfig::default()
+    }
+}
+
+on_both_backends!(profiles_are_versioned_and_private);
+async fn profiles_are_versioned_and_private(db: &TestDb) {
+    let app = app(db, open());
+    let a = db.store.create_key("fleet-a").await.expect("key a").key;
+    let b = db.store.create_key("fleet-b").await.expect("key b").key;
+
+    // What GET returns for a preset, POST takes back as a stored profile.
+    let (status, _, preset) =
+        call(&app, Method::GET, "/v1/vehicles/volt-2013", None, &[], None).await;
+    assert_eq!(status, StatusCode::OK, "{preset}");
+    let (status, _, _) = call(
+        &app,
+        Method::POST,
+        "/v1/vehicles",
+        None,
+        &[],
+        Some(preset.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    let (status, _, _) = call(
+        &app,
+        Method::POST,
+        "/v1/vehicles",
+        Some("eck_bogus"),
+        &[],
+        Some(preset.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    let (status, headers, created) = call(
+        &app,
+        Method::POST,
+        "/v1/vehicles",
+        Some(&a),
+        &[],
+        Some(preset.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED, "{created}");
+    assert_eq!(
+        headers.get(header::ETAG).and_then(|v| v.to_str().ok()),
+        Some("\"1\"")
+    );
+    assert_eq!(created["document"], preset["document"]);
+    let id = created["id"].as_str().expect("id").to_owned();
+    let path = format!("/v1/vehicles/{id}");
+
+    // The owner sees it through the native GET; another tenant cannot tell it exists.
+    let (status, _, got) = call(&app, Method::GET, &path, Some(&a), &[], None).await;
+    assert_eq!(status, StatusCode::OK, "{got}");
+    assert_eq!(got["document"], preset["document"]);
+    for (method, body) in [
+        (Method::GET, None),
+        (Method::PUT, Some(created.clone())),
+        (Method::DELETE, None),
+    ] {
+        let (status, _, answer) = call(
+            &app,
+            method.clone(),
+            &path,
+            Some(&b),
+            &[(header::IF_MATCH, "\"1\"")],
+            body,
+        )
+        .await;
+        assert_eq!(
+            status,
+            StatusCode::NOT_FOUND,
+            "{method} by another tenant: {answer}"
+        );
+    }
+
+    // Lost updates: an update names its version; a stale one is refused.
+    let mut changed = created.clone();
+    changed["name"] = json!("volt, heavier");
+    changed["document"]["mass_kg"] = json!(1900.0);
+    let (status, _, _) = call(
+        &app,
+        Method::PUT,
+        &path,
+        Some(&a),
+        &[],
+        Some(json!({"name": "x", "document": preset["document"]})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::PRECONDITION_REQUIRED);
+    let (status, headers, updated) = call(
+        &app,
+        Method::PUT,
+        &path,
+        Some(&a),
+        &[(header::IF_MATCH, "\"1\"")],
+        Some(changed.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{updated}");
+    assert_eq!(updated["version"], json!(2));
+    assert_eq!(
+        headers.get(header::ETAG).and_then(|v| v.to_str().ok()),
+        Some("\"2\"")
+    );
+    let (status, _, conflict) = call(
+        &app,
+        Method::PUT,
+        &path,
+        Some(&a),
+        &[(header::IF_MATCH, "\"1\"")],
+        Some(changed),
+    )
+    .await;
+    assert_eq!(status, StatusCode::PRECONDITION_FAILED, "{conflict}");
+    assert_eq!(conflict["code"], json!("VersionConflict"));
+
+    // Validated like a preset: a unit slip is refused, naming the field.
+    let mut bad = preset.clone();
+    bad["document"]["mass_kg"] = json!(-5.0);
+    let (status, _, error) =
+        call(&app, Method::POST, "/v1/vehicles", Some(&a), &[], Some(bad)).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{error}");
+    assert!(
+        error["message"].as_str().unwrap_or("").contains("mass"),
+        "{error}"
+    );
+
+    // Drivers the same way.
+    let (_, _, typical) = call(&app, Method::GET, "/v1/drivers/typical", None, &[], None).await;
+    let (status, _, driver) = call(
+        &app,
+        Method::POST,
+        "/v1/drivers",
+        Some(&b),
+        &[],
+        Some(typical.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED, "{driver}");
+    let driver_path = format!("/v1/drivers/{}", driver["id"].as_str().unwrap_or(""));
+    let (status, _, _) = call(&app, Method::GET, &driver_path, Some(&a), &[], None).await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+
+    let (status, _, _) = call(
+        &app,
+        Method::DELETE,
+        &path,
+        Some(&a),
+        &[(header::IF_MATCH, "\"2\"")],
+        None,
+    )
+    .await;
+    assert_eq!(status, StatusCode::NO_CONTENT);
+    let (status, _, _) = call(&app, Method::GET, &path, Some(&a), &[], None).await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+}
+
+fn trace(speeds: &[f64]) -> Value {
+    let time: Vec<f64> = (0..speeds.len()).map(|i| i as f64).collect();
+    json!({"time_s": time, "speed_mps": speeds})
+}
+
+on_both_backends!(jobs_run_and_page_their_results);
+async fn jobs_run_and_page_their_results(db: &TestDb) {
+    let app = app(db, open());
+    let a = db.store.create_key("fleet-a").await.expect("key a").key;
+    let b = db.store.create_key("fleet-b").await.expect("key b").key;
+    let traces = vec![
+        trace(&[0.0, 3.0, 6.0, 9.0, 9.0, 6.0, 3.0, 0.0]),
+        trace(&[0.0, 1.0, 2.0, 2.0, 1.0, 0.0]),
+        json!({"time_s": [0.0, 1.0], "speed_mps": [0.0]}), // cannot be evaluated
+        trace(&[0.0, 5.0, 10.0, 15.0, 15.0, 15.0, 10.0, 5.0, 0.0]),
+        trace(&[0.0, 2.0, 0.0]),
+    ];
+    let body = json!({"kind": "cycles", "vehicle": "volt-2013", "traces": traces});
+    let (status, _, _) = call(
+        &app,
+        Method::POST,
+        "/v1/jobs",
+        None,
+        &[],
+        Some(body.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    let (status, _, refused) = call(
+        &app,
+        Method::POST,
+        "/v1/jobs",
+        Some(&a),
+        &[],
+        Some(json!({"kind": "teleport"})),
+    )
+    .await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{refused}");
+    let (status, headers, submitted) =
+        call(&app, Method::POST, "/v1/jobs", Some(&a), &[], Some(body)).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{submitted}");
+    let id = submitted["id"].as_str().expect("id").to_owned();
+    assert_eq!(
+        headers.get(header::LOCATION).and_then(|v| v.to_str().ok()),
+        Some(format!("/v1/jobs/{id}").as_str())
+    );
+    assert_eq!(submitted["status"], json!("queued"));
+    assert_eq!(submitted["progress"]["total"], json!(5));
+
+    let (status, _, _) = call(
+        &app,
+        Method::GET,
+        &format!("/v1/jobs/{id}"),
+        Some(&b),
+        &[],
+        None,
+    )
+    .await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    let (status, _, _) = call(
+        &app,
+        Method::GET,
+        &format!("/v1/jobs/{id}/results"),
+        Some(&b),
+        &[],
+        None,
+    )
+    .await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+
+    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor);
+    let runner = JobRunner::new(
+        db.store.clone(),
+        executor,
+        RunnerConfig {
+            workers: 1,
+            poll_interval: Duration::from_millis(20),
+            ..RunnerConfig::default()
+        },
+    )
+    .spawn();
+    let start = std::time::Instant::now();
+    let status_of = loop {
+        let (_, _, job) = call(
+            &app,
+            Method::GET,
+            &format!("/v1/jobs/{id}"),
+            Some(&a),
+            &[],
+            None,
+        )
+        .await;
+        if job["status"] == json!("done") {
+            break job;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "job never finished: {job}"
+        );
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    };
+    runner.stop().await;
+    assert_eq!(status_of["progress"]["done"], json!(5));
+
+    // Two pages of two and one of one, following `next`.
+    let mut uri = format!("/v1/jobs/{id}/results?limit=2");
+    let mut seen = Vec::new();
+    loop {
+        let (status, _, page) = call(&app, Method::GET, &uri, Some(&a), &[], None).await;
+        assert_eq!(status, StatusCode::OK, "{page}");
+        for result in page["results"].as_array().expect("results") {
+            seen.push(result.clone());
+        }
+        match page["next"].as_str() {
+            Some(next) => uri = next.to_owned(),
+            None => break,
+        }
+    }
+    let indices: Vec<u64> = seen.iter().filter_map(|r| r["index"].as_u64()).collect();
+    assert_eq!(indices, vec![0, 1, 2, 3, 4]);
+    assert!(seen[2]["error"].is_string(), "{}", seen[2]);
+    assert!(
+        seen[3]["result"]["dc_wh"].as_f64().unwrap_or(0.0)
+            > seen[1]["result"]["dc_wh"].as_f64().unwrap_or(f64::MAX)
+    );
+}
+
+on_both_backends!(a_key_over_its_rate_is_told_when_to_retry);
+async fn a_key_over_its_rate_is_told_when_to_retry(db: &TestDb) {
+    let app = app(
+        db,
+        FleetConfig {
+            rate_limit_per_minute: 6,
+            rate_limit_burst: 3,
+            require_key_for_routing: true,
+            ..FleetConfig::default()
+        },
+    );
+    let a = db.store.create_key("fleet-a").await.expect("key").key;
+    for _ in 0..3 {
+        let (status, _, _) = call(&app, Method::GET, "/v1/jobs", Some(&a), &[], None).await;
+        assert_eq!(status, StatusCode::OK);
+    }
+    let (status, headers, error) = call(&app, Method::GET, "/v1/jobs", Some(&a), &[], None).await;
+    assert_eq!(status, StatusCode::TOO_MANY_REQUESTS, "{error}");
+    let wait: u64 = headers
+        .get(header::RETRY_AFTER)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse().ok())
+        .expect("Retry-After");
+    assert!((1..=10).contains(&wait), "{wait}");
+    // Routing needs a key when configured so; a revoked key is refused.
+    let (status, _, _) = call(
+        &app,
+        Method::GET,
+        "/v1/map/features?bbox=0,0,1,1&kind=curves",
+        None,
+        &[],
+        None,
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    db.store.revoke_key(&a).await.expect("revoke");
+    let (status, _, _) = call(&app, Method::GET, "/v1/jobs", Some(&a), &[], None).await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+}
