@@ -3,12 +3,17 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
+pub mod build;
+pub mod inspect;
+pub mod serve;
+
 use clap::{Parser, Subcommand};
 
 pub mod calibrate;
 pub mod cycle;
 pub mod keys;
 pub mod openapi;
+pub mod synth;
 pub mod trace_csv;
 pub mod vehicle_arg;
 pub mod worker;
@@ -32,6 +37,16 @@ pub enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Print the HTTP API's OpenAPI document (YAML; `--json` for JSON).
     Openapi(openapi::Args),
+    /// Build a road graph file from an OSM extract
+    Build(build::Args),
+    /// Export curves or stops of a graph file as GeoJSON
+    Inspect(inspect::Args),
+    /// Serve the HTTP API (native /v1 and OSRM-compatible endpoints).
+    Serve(serve::Args),
+    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
+    Synth(synth::Args),
+    /// A single corner's share of a stretch's energy against the straights either side.
+    SynthHorizon(synth::HorizonArgs),
     /// Manage tenants' API keys (create, revoke, list).
     Keys(keys::Args),
     /// Run fleet jobs from the database queue (no HTTP).
@@ -45,6 +60,11 @@ pub fn run() -> anyhow::Result<()> {
         Command::Cycle(args) => cycle::run(args),
         Command::Calibrate(args) => calibrate::run(args),
         Command::Openapi(args) => openapi::run(args),
+        Command::Build(args) => build::run(args),
+        Command::Inspect(args) => inspect::run(args),
+        Command::Serve(args) => serve::run(args),
+        Command::Synth(args) => synth::run(args),
+        Command::SynthHorizon(args) => synth::run_horizon(args),
         Command::Keys(args) => keys::run(args),
         Command::Worker(args) => worker::run(args),
     }
