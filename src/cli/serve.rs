@@ -74,6 +74,9 @@ pub struct Args {
     /// Log filter (tracing-subscriber EnvFilter syntax); RUST_LOG works too.
     #[arg(long, env = "ECOROUTE_LOG", default_value = "info")]
     pub log: String,
+    /// Persistence: database, API keys, job workers.
+    #[command(flatten)]
+    pub fleet: super::worker::ServeFleetArgs,
 }
 
 impl Args {
@@ -191,9 +194,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("cannot listen on {}", args.bind))?;
         let addr = listener.local_addr().context("listener has no address")?;
         tracing::info!(%addr, "listening");
-        api::server::serve_until(listener, api::app(state), api::server::termination_signal())
+        let (app, workers) = args.fleet.start(state).await?;
+        api::server::serve_until(listener, app, api::server::termination_signal())
             .await
             .context("the server failed")?;
+        if let Some(workers) = workers {
+            workers.stop().await;
+        }
         tracing::info!("stopped");
         Ok(())
     })

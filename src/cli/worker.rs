@@ -17,27 +17,43 @@ use crate::jobs::{JobExecutor, JobRunner, RunnerConfig};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct WorkerArgs {
-    /// Concurrent jobs in this process.
-    #[arg(long, env = "ECOROUTE_JOB_WORKERS", default_value_t = 2)]
+    /// Concurrent jobs in this process (`serve`: 0 runs none there).
+    #[arg(
+        long = "job-workers",
+        env = "ECOROUTE_JOB_WORKERS",
+        default_value_t = 2
+    )]
     pub workers: usize,
     /// How long a claim lasts without renewal, in milliseconds: how soon a dead worker's
     /// job is taken up by another.
-    #[arg(long, env = "ECOROUTE_JOB_LEASE_MS", default_value_t = 30_000)]
+    #[arg(
+        long = "job-lease-ms",
+        env = "ECOROUTE_JOB_LEASE_MS",
+        default_value_t = 30_000
+    )]
     pub lease_ms: u64,
     /// Sleep between polls of an empty queue, in milliseconds.
-    #[arg(long, env = "ECOROUTE_JOB_POLL_MS", default_value_t = 500)]
+    #[arg(
+        long = "job-poll-ms",
+        env = "ECOROUTE_JOB_POLL_MS",
+        default_value_t = 500
+    )]
     pub poll_ms: u64,
     /// Pause after each job item, in milliseconds, to leave CPU to request serving.
-    #[arg(long, env = "ECOROUTE_JOB_ITEM_PAUSE_MS", default_value_t = 0)]
+    #[arg(
+        long = "job-item-pause-ms",
+        env = "ECOROUTE_JOB_ITEM_PAUSE_MS",
+        default_value_t = 0
+    )]
     pub item_pause_ms: u64,
 }
 
 impl WorkerArgs {
     pub fn runner_config(&self) -> anyhow::Result<RunnerConfig> {
-        anyhow::ensure!(self.lease_ms >= 100, "--lease-ms must be at least 100");
-        anyhow::ensure!(self.poll_ms >= 1, "--poll-ms must be at least 1");
+        anyhow::ensure!(self.lease_ms >= 100, "--job-lease-ms must be at least 100");
+        anyhow::ensure!(self.poll_ms >= 1, "--job-poll-ms must be at least 1");
         Ok(RunnerConfig {
-            workers: self.workers.max(1),
+            workers: self.workers,
             lease: Duration::from_millis(self.lease_ms),
             // Three renewals per lease: one lost renewal does not lose the job.
             renew_every: Duration::from_millis((self.lease_ms / 3).max(30)),
@@ -65,7 +81,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .json()
         .with_writer(std::io::stderr)
         .try_init();
-    let config = args.worker.runner_config()?;
+    let mut config = args.worker.runner_config()?;
+    config.workers = config.workers.max(1);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -81,4 +98,52 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         store.close().await;
         Ok(())
     })
+}
+
+/// The fleet part of `ecoroute serve`: database, keys policy, job workers.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeFleetArgs {
+    #[command(flatten)]
+    pub db: DatabaseArgs,
+    #[command(flatten)]
+    pub worker: WorkerArgs,
+    /// Make routing, matrix, cycle and OSRM endpoints need an API key too.
+    #[arg(long, env = "ECOROUTE_REQUIRE_KEY_FOR_ROUTING")]
+    pub require_key_for_routing: bool,
+    /// Requests per minute per API key (0: no limit).
+    #[arg(long, env = "ECOROUTE_RATE_LIMIT_PER_MINUTE", default_value_t = crate::api::fleet::FleetConfig::default().rate_limit_per_minute)]
+    pub rate_limit_per_minute: u32,
+    /// Requests a key may make at once above the steady rate.
+    #[arg(long, env = "ECOROUTE_RATE_LIMIT_BURST", default_value_t = crate::api::fleet::FleetConfig::default().rate_limit_burst)]
+    pub rate_limit_burst: u32,
+}
+
+impl ServeFleetArgs {
+    /// Opens the store, wraps `state`'s app with the fleet endpoints and starts this
+    /// replica's job workers (none with `--job-workers 0`).
+    pub async fn start(
+        &self,
+        state: crate::api::AppState,
+    ) -> anyhow::Result<(axum::Router, Option<crate::jobs::RunnerHandle>)> {
+        let config = self.worker.runner_config()?;
+        let store = self.db.open().await?;
+        let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor);
+        let fleet = crate::api::fleet::Fleet::new(
+            store.clone(),
+            crate::api::fleet::FleetConfig {
+                require_key_for_routing: self.require_key_for_routing,
+                rate_limit_per_minute: self.rate_limit_per_minute,
+                rate_limit_burst: self.rate_limit_burst,
+                ..crate::api::fleet::FleetConfig::default()
+            },
+            Arc::clone(&executor),
+        );
+        let workers = (config.workers > 0).then(|| JobRunner::new(store, executor, config).spawn());
+        tracing::info!(
+            database = %crate::store::redact_url(&self.db.database_url),
+            job_workers = workers.as_ref().map_or(0, |w| w.worker_ids().len()),
+            "fleet store open"
+        );
+        Ok((fleet.app(state), workers))
+    }
 }

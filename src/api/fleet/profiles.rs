@@ -43,6 +43,13 @@ pub struct ProfileBody {
     /// For `PUT`: the version this update is based on (instead of `If-Match`).
     #[serde(default)]
     pub version: Option<i64>,
+    /// As a stored profile's answer carries them; ignored.
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub created_ms: Option<i64>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub updated_ms: Option<i64>,
 }
 
 /// A stored profile as the API shows it.
