@@ -21,7 +21,7 @@ use tower::ServiceExt;
 
 fn app(db: &TestDb, config: FleetConfig) -> Router {
     let state = AppState::new(Arc::new(RoadGraph::default()), Limits::default(), "empty");
-    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor);
+    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::without_graph());
     Fleet::new(db.store.clone(), config, executor).app(state)
 }
 
@@ -297,7 +297,7 @@ async fn jobs_run_and_page_their_results(db: &TestDb) {
     .await;
     assert_eq!(status, StatusCode::NOT_FOUND);
 
-    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor);
+    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::without_graph());
     let runner = JobRunner::new(
         db.store.clone(),
         executor,
@@ -392,4 +392,101 @@ async fn a_key_over_its_rate_is_told_when_to_retry(db: &TestDb) {
     db.store.revoke_key(&a).await.expect("revoke");
     let (status, _, _) = call(&app, Method::GET, "/v1/jobs", Some(&a), &[], None).await;
     assert_eq!(status, StatusCode::UNAUTHORIZED);
+}
+
+on_both_backends!(a_routes_job_gives_every_pair_its_result_or_error);
+async fn a_routes_job_gives_every_pair_its_result_or_error(db: &TestDb) {
+    use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+    use ecoroute::routing::{RouteEngine, RouteRequest};
+    let town = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/fixtures/osm/town.osm"
+    ));
+    let (graph, _) =
+        build_from_file(town, &BuildOptions::default(), &mut NoProgress).expect("town");
+    let graph = Arc::new(graph);
+    let engine = Arc::new(RouteEngine::new(Arc::clone(&graph)).expect("engine"));
+    // A pair the engine routes directly, to compare with the job's answer.
+    let vehicle = ecoroute::powertrain::presets::get("volt-2013").expect("vehicle");
+    let driver = ecoroute::synth::drivers::get("typical").expect("driver");
+    let n = graph.node_lonlat.len();
+    let (origin, destination, direct) = (1..n)
+        .step_by((n / 20).max(1))
+        .find_map(|j| {
+            let (o, d) = (graph.node_lonlat[0], graph.node_lonlat[j]);
+            let answer = engine
+                .route(&RouteRequest::new(
+                    vec![o, d],
+                    vehicle.clone(),
+                    driver.clone(),
+                ))
+                .ok()?;
+            Some((o, d, answer.routes.first()?.energy_wh))
+        })
+        .expect("a routable pair in the town");
+
+    let state = AppState::new(Arc::clone(&graph), Limits::default(), "town");
+    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::with_engine(engine));
+    let app = Fleet::new(db.store.clone(), open(), Arc::clone(&executor)).app(state);
+    let key = db.store.create_key("fleet").await.expect("key").key;
+    let body = json!({
+        "kind": "routes",
+        "vehicle": "volt-2013",
+        "driver": "typical",
+        "pairs": [
+            {"origin": origin, "destination": destination},
+            {"origin": [0.0, 0.0], "destination": destination},
+        ],
+    });
+    let (status, _, job) = call(&app, Method::POST, "/v1/jobs", Some(&key), &[], Some(body)).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    let id = job["id"].as_str().expect("id").to_owned();
+    let runner = JobRunner::new(
+        db.store.clone(),
+        executor,
+        RunnerConfig {
+            workers: 1,
+            poll_interval: Duration::from_millis(20),
+            ..RunnerConfig::default()
+        },
+    )
+    .spawn();
+    let start = std::time::Instant::now();
+    loop {
+        let (_, _, job) = call(
+            &app,
+            Method::GET,
+            &format!("/v1/jobs/{id}"),
+            Some(&key),
+            &[],
+            None,
+        )
+        .await;
+        if job["status"] == json!("done") {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "job never finished: {job}"
+        );
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    runner.stop().await;
+    let (_, _, page) = call(
+        &app,
+        Method::GET,
+        &format!("/v1/jobs/{id}/results"),
+        Some(&key),
+        &[],
+        None,
+    )
+    .await;
+    let results = page["results"].as_array().expect("results");
+    assert_eq!(results.len(), 2, "{page}");
+    assert_eq!(
+        results[0]["result"]["energy_wh"].as_f64(),
+        Some(direct),
+        "{page}"
+    );
+    assert!(results[1]["error"].is_string(), "{page}");
 }

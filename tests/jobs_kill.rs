@@ -205,7 +205,7 @@ async fn a_killed_worker_loses_nothing_and_duplicates_nothing(db: &TestDb) {
         .await
         .expect("results");
     for result in &page.results {
-        let direct = FleetExecutor
+        let direct = FleetExecutor::without_graph()
             .execute_item("cycles", &request, result.index)
             .expect("direct");
         assert_eq!(

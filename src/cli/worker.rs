@@ -70,6 +70,10 @@ pub struct Args {
     pub db: DatabaseArgs,
     #[command(flatten)]
     pub worker: WorkerArgs,
+    /// A graph file written by `ecoroute build`, for `routes` jobs (without it this
+    /// worker runs only `cycles` jobs, and fails `routes` jobs it claims).
+    #[arg(long, env = "ECOROUTE_GRAPH")]
+    pub graph: Option<std::path::PathBuf>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -87,9 +91,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .enable_all()
         .build()
         .context("starting the async runtime")?;
+    let executor = match &args.graph {
+        Some(path) => {
+            let graph = crate::graph::RoadGraph::load(path)
+                .with_context(|| format!("cannot load the graph file {}", path.display()))?;
+            let engine = crate::routing::RouteEngine::new(Arc::new(graph))
+                .map_err(|err| anyhow::anyhow!("cannot prepare routing: {err}"))?;
+            FleetExecutor::with_engine(Arc::new(engine))
+        }
+        None => FleetExecutor::without_graph(),
+    };
     runtime.block_on(async move {
         let store = args.db.open().await?;
-        let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor);
+        let executor: Arc<dyn JobExecutor> = Arc::new(executor);
         let handle = JobRunner::new(store.clone(), executor, config).spawn();
         tracing::info!(workers = handle.worker_ids().len(), "job workers running");
         crate::api::server::termination_signal().await;
@@ -127,7 +141,15 @@ impl ServeFleetArgs {
     ) -> anyhow::Result<(axum::Router, Option<crate::jobs::RunnerHandle>)> {
         let config = self.worker.runner_config()?;
         let store = self.db.open().await?;
-        let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor);
+        // Its own engine on the served graph (an empty graph cannot route: cycles only).
+        let executor = match crate::routing::RouteEngine::new(Arc::clone(&state.graph)) {
+            Ok(engine) => FleetExecutor::with_engine(Arc::new(engine)),
+            Err(err) => {
+                tracing::warn!(error = %err, "routes jobs disabled: no routable graph");
+                FleetExecutor::without_graph()
+            }
+        };
+        let executor: Arc<dyn JobExecutor> = Arc::new(executor);
         let fleet = crate::api::fleet::Fleet::new(
             store.clone(),
             crate::api::fleet::FleetConfig {

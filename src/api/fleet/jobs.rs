@@ -50,36 +50,41 @@ fn job_view(job: &Job) -> Value {
     })
 }
 
-/// Replaces a vehicle named by preset or stored id with its full document, so the job
-/// runs on the profile as it is now, whichever replica takes it.
-async fn resolve_vehicle(
+/// Replaces a vehicle or driver named by a stored id with its full document (presets
+/// and inline documents are left to the executor), so the job runs on the profile as it
+/// is now, whichever replica takes it.
+async fn resolve_stored(
     fleet: &Fleet,
     tenant: &str,
+    kind: ProfileKind,
     request: &mut serde_json::Map<String, Value>,
 ) -> Result<(), ApiError> {
-    let document = match request.get("vehicle") {
+    let field = kind.noun();
+    let document = match request.get(field) {
+        Some(Value::String(name)) => {
+            let preset = match kind {
+                ProfileKind::Vehicle => powertrain::presets::get(name)
+                    .map(|v| serde_json::to_value(v).map_err(|e| e.to_string())),
+                ProfileKind::Driver => crate::synth::drivers::get(name)
+                    .map(|d| serde_json::to_value(d).map_err(|e| e.to_string())),
+            };
+            match preset {
+                Some(document) => document.map_err(ApiError::internal)?,
+                None => match fleet.store.get_profile(kind, tenant, name).await {
+                    Ok(profile) => profile.document,
+                    Err(StoreError::NotFound { .. }) => {
+                        return Err(ApiError::not_found(format!(
+                            "unknown {field} `{name}`: neither a preset nor a stored profile"
+                        )));
+                    }
+                    Err(err) => return Err(store_error(err)),
+                },
+            }
+        }
+        Some(inline) => validated(kind, inline)?,
         None => return Ok(()),
-        Some(Value::String(name)) => match powertrain::presets::get(name) {
-            Some(vehicle) => serde_json::to_value(vehicle)
-                .map_err(|err| ApiError::internal(format!("cannot serialize preset: {err}")))?,
-            None => match fleet
-                .store
-                .get_profile(ProfileKind::Vehicle, tenant, name)
-                .await
-            {
-                Ok(profile) => profile.document,
-                Err(StoreError::NotFound { .. }) => {
-                    return Err(ApiError::not_found(format!(
-                        "unknown vehicle `{name}`: presets are {}",
-                        powertrain::presets::names().join(", ")
-                    )));
-                }
-                Err(err) => return Err(store_error(err)),
-            },
-        },
-        Some(inline) => validated(ProfileKind::Vehicle, inline)?,
     };
-    request.insert("vehicle".into(), document);
+    request.insert(field.into(), document);
     Ok(())
 }
 
@@ -109,7 +114,8 @@ pub async fn submit(
             ));
         }
     };
-    resolve_vehicle(&fleet, &tenant, &mut request).await?;
+    resolve_stored(&fleet, &tenant, ProfileKind::Vehicle, &mut request).await?;
+    resolve_stored(&fleet, &tenant, ProfileKind::Driver, &mut request).await?;
     let request = Value::Object(request);
     let executor = fleet.executor.clone();
     let items_total = executor
