@@ -20,6 +20,8 @@ RUN apt-get update \
     && mkdir -p /data /graph \
     && chown ecoroute /data /graph
 COPY --from=build /src/target/release/ecoroute /usr/local/bin/ecoroute
+# `serve` without --graph routes on the fixture town (relative to the working directory).
+COPY --from=build /src/fixtures/osm /var/lib/ecoroute/fixtures/osm
 USER ecoroute
 WORKDIR /var/lib/ecoroute
 EXPOSE 8080
