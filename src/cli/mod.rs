@@ -13,9 +13,11 @@ use clap::{Parser, Subcommand};
 pub mod calibrate;
 pub mod common;
 pub mod cycle;
+pub mod keys;
 pub mod openapi;
 pub mod synth;
 pub mod trace_csv;
+pub mod worker;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -48,6 +50,10 @@ pub enum Command {
     Synth(synth::Args),
     /// A single corner's share of a stretch's energy against the straights either side.
     SynthHorizon(synth::HorizonArgs),
+    /// Manage tenants' API keys (create, revoke, list).
+    Keys(keys::Args),
+    /// Run fleet jobs from the database queue (no HTTP).
+    Worker(worker::Args),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -63,5 +69,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Route(args) => route::run(args),
         Command::Synth(args) => synth::run(args),
         Command::SynthHorizon(args) => synth::run_horizon(args),
+        Command::Keys(args) => keys::run(args),
+        Command::Worker(args) => worker::run(args),
     }
 }

@@ -1,0 +1,171 @@
+//! `ecoroute worker`: runs fleet jobs from the database's queue, without serving HTTP.
+//!
+//! Every `serve` replica can run workers too; a separate worker process scales batch work
+//! apart from request serving. Any number of them may run against one PostgreSQL: each
+//! job is claimed under a lease, renewed while it runs, and taken up again by another
+//! worker when its process dies. SIGTERM/SIGINT finish the current item, hand the job
+//! back and exit.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::Context;
+
+use super::keys::DatabaseArgs;
+use crate::jobs::executor::FleetExecutor;
+use crate::jobs::{JobExecutor, JobRunner, RunnerConfig};
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct WorkerArgs {
+    /// Concurrent jobs in this process (`serve`: 0 runs none there).
+    #[arg(
+        long = "job-workers",
+        env = "ECOROUTE_JOB_WORKERS",
+        default_value_t = 2
+    )]
+    pub workers: usize,
+    /// How long a claim lasts without renewal, in milliseconds: how soon a dead worker's
+    /// job is taken up by another.
+    #[arg(
+        long = "job-lease-ms",
+        env = "ECOROUTE_JOB_LEASE_MS",
+        default_value_t = 30_000
+    )]
+    pub lease_ms: u64,
+    /// Sleep between polls of an empty queue, in milliseconds.
+    #[arg(
+        long = "job-poll-ms",
+        env = "ECOROUTE_JOB_POLL_MS",
+        default_value_t = 500
+    )]
+    pub poll_ms: u64,
+    /// Pause after each job item, in milliseconds, to leave CPU to request serving.
+    #[arg(
+        long = "job-item-pause-ms",
+        env = "ECOROUTE_JOB_ITEM_PAUSE_MS",
+        default_value_t = 0
+    )]
+    pub item_pause_ms: u64,
+}
+
+impl WorkerArgs {
+    pub fn runner_config(&self) -> anyhow::Result<RunnerConfig> {
+        anyhow::ensure!(self.lease_ms >= 100, "--job-lease-ms must be at least 100");
+        anyhow::ensure!(self.poll_ms >= 1, "--job-poll-ms must be at least 1");
+        Ok(RunnerConfig {
+            workers: self.workers,
+            lease: Duration::from_millis(self.lease_ms),
+            // Three renewals per lease: one lost renewal does not lose the job.
+            renew_every: Duration::from_millis((self.lease_ms / 3).max(30)),
+            poll_interval: Duration::from_millis(self.poll_ms),
+            item_pause: Duration::from_millis(self.item_pause_ms),
+            ..RunnerConfig::default()
+        })
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub db: DatabaseArgs,
+    #[command(flatten)]
+    pub worker: WorkerArgs,
+    /// A graph file written by `ecoroute build`, for `routes` jobs (without it this
+    /// worker runs only `cycles` jobs, and fails `routes` jobs it claims).
+    #[arg(long, env = "ECOROUTE_GRAPH")]
+    pub graph: Option<std::path::PathBuf>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .json()
+        .with_writer(std::io::stderr)
+        .try_init();
+    let mut config = args.worker.runner_config()?;
+    config.workers = config.workers.max(1);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    let executor = match &args.graph {
+        Some(path) => {
+            let graph = crate::graph::RoadGraph::load(path)
+                .with_context(|| format!("cannot load the graph file {}", path.display()))?;
+            let engine = crate::routing::RouteEngine::new(Arc::new(graph))
+                .map_err(|err| anyhow::anyhow!("cannot prepare routing: {err}"))?;
+            FleetExecutor::with_engine(Arc::new(engine))
+        }
+        None => FleetExecutor::without_graph(),
+    };
+    runtime.block_on(async move {
+        let store = args.db.open().await?;
+        let executor: Arc<dyn JobExecutor> = Arc::new(executor);
+        let handle = JobRunner::new(store.clone(), executor, config).spawn();
+        tracing::info!(workers = handle.worker_ids().len(), "job workers running");
+        crate::api::server::termination_signal().await;
+        tracing::info!("stopping job workers");
+        handle.stop().await;
+        store.close().await;
+        Ok(())
+    })
+}
+
+/// The fleet part of `ecoroute serve`: database, keys policy, job workers.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeFleetArgs {
+    #[command(flatten)]
+    pub db: DatabaseArgs,
+    #[command(flatten)]
+    pub worker: WorkerArgs,
+    /// Make routing, matrix, cycle and OSRM endpoints need an API key too.
+    #[arg(long, env = "ECOROUTE_REQUIRE_KEY_FOR_ROUTING")]
+    pub require_key_for_routing: bool,
+    /// Requests per minute per API key (0: no limit).
+    #[arg(long, env = "ECOROUTE_RATE_LIMIT_PER_MINUTE", default_value_t = crate::api::fleet::FleetConfig::default().rate_limit_per_minute)]
+    pub rate_limit_per_minute: u32,
+    /// Requests a key may make at once above the steady rate.
+    #[arg(long, env = "ECOROUTE_RATE_LIMIT_BURST", default_value_t = crate::api::fleet::FleetConfig::default().rate_limit_burst)]
+    pub rate_limit_burst: u32,
+}
+
+impl ServeFleetArgs {
+    /// Opens the store, wraps `state`'s app with the fleet endpoints and starts this
+    /// replica's job workers (none with `--job-workers 0`).
+    pub async fn start(
+        &self,
+        state: crate::api::AppState,
+    ) -> anyhow::Result<(axum::Router, Option<crate::jobs::RunnerHandle>)> {
+        let config = self.worker.runner_config()?;
+        let store = self.db.open().await?;
+        // Its own engine on the served graph (an empty graph cannot route: cycles only).
+        let executor = match crate::routing::RouteEngine::new(Arc::clone(&state.graph)) {
+            Ok(engine) => FleetExecutor::with_engine(Arc::new(engine)),
+            Err(err) => {
+                tracing::warn!(error = %err, "routes jobs disabled: no routable graph");
+                FleetExecutor::without_graph()
+            }
+        };
+        let executor: Arc<dyn JobExecutor> = Arc::new(executor);
+        let fleet = crate::api::fleet::Fleet::new(
+            store.clone(),
+            crate::api::fleet::FleetConfig {
+                require_key_for_routing: self.require_key_for_routing,
+                rate_limit_per_minute: self.rate_limit_per_minute,
+                rate_limit_burst: self.rate_limit_burst,
+                ..crate::api::fleet::FleetConfig::default()
+            },
+            Arc::clone(&executor),
+        );
+        let workers = (config.workers > 0).then(|| JobRunner::new(store, executor, config).spawn());
+        tracing::info!(
+            database = %crate::store::redact_url(&self.db.database_url),
+            job_workers = workers.as_ref().map_or(0, |w| w.worker_ids().len()),
+            "fleet store open"
+        );
+        Ok((fleet.app(state), workers))
+    }
+}
