@@ -78,3 +78,67 @@ fn all_malta_pairs_route_and_fastest_lengths_match_osrm() {
     // A quarter of the pairs cross between Malta and Gozo.
     assert!(ferries >= 30, "{ferries} routes take the ferry");
 }
+
+/// Thesis Table 2-2 on real streets: a 1.99 km urban stretch from Floriana towards Ħamrun
+/// (the time-fastest route between two road vertices, found by scanning Valletta's
+/// surroundings for 1.5–2 km routes with exactly four right-angle turns at intersections
+/// and no other turn or curve of 45° or more). Energy with the corners against the same
+/// drives without them.
+#[test]
+fn urban_stretch_with_four_right_angle_corners_like_table_2_2() {
+    use ecoroute::routing::{CornerSource, Objective};
+    let (graph, _) = build_from_file(Path::new(MALTA), &BuildOptions::default(), &mut NoProgress)
+        .expect("malta builds");
+    let engine = RouteEngine::new(Arc::new(graph)).expect("engine");
+    let mut req = RouteRequest::new(
+        vec![[14.5068335, 35.8902812], [14.4905257, 35.8842756]],
+        presets::get("volt-2013").expect("preset"),
+        drivers::get("typical").expect("preset"),
+    );
+    req.objective = Objective::Time;
+    let r = engine.route(&req).expect("routes").routes.remove(0);
+    let right_angles = r
+        .corners
+        .iter()
+        .filter(|c| c.source == CornerSource::Intersection)
+        .filter(|c| (75.0..=105.0).contains(&c.angle_deg.abs()))
+        .count();
+    let sharp = r
+        .corners
+        .iter()
+        .filter(|c| c.angle_deg.abs() >= 45.0)
+        .count();
+    assert!(
+        (1500.0..=2000.0).contains(&r.distance_m),
+        "{}",
+        r.distance_m
+    );
+    assert_eq!(right_angles, 4);
+    assert_eq!(sharp, 4);
+    let km = r.distance_m / 1000.0;
+    let without_wh = r.energy_wh - r.corner_energy_wh;
+    eprintln!(
+        "Table 2-2 (Floriana, {:.0} m, 4 right-angle turns + {} gentle curves):\n\
+         with corners     {:.1} Wh  {:.1} Wh/km  {:.1} s\n\
+         without corners  {:.1} Wh  {:.1} Wh/km  {:.1} s\n\
+         corners add      {:.1} Wh ({:.1} %), {:.1} s",
+        r.distance_m,
+        r.corners.len() - 4,
+        r.energy_wh,
+        r.energy_wh / km,
+        r.duration_s,
+        without_wh,
+        without_wh / km,
+        r.duration_s - r.corner_time_s,
+        r.corner_energy_wh,
+        100.0 * r.corner_energy_wh / without_wh,
+        r.corner_time_s
+    );
+    // Four slow right angles cost energy and time, as in the thesis (corners > none).
+    assert!(
+        r.corner_energy_wh > 0.03 * without_wh,
+        "{}",
+        r.corner_energy_wh
+    );
+    assert!(r.corner_time_s > 4.0 * 3.0, "{}", r.corner_time_s);
+}
