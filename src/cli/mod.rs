@@ -3,15 +3,14 @@
 //! `anyhow` lives here, at the binary's edge; the library modules return their own
 //! `thiserror` enums.
 
-pub mod build;
-pub mod inspect;
-pub mod route;
-
 use clap::{Parser, Subcommand};
 
+pub mod build;
 pub mod calibrate;
 pub mod common;
 pub mod cycle;
+pub mod inspect;
+pub mod route;
 pub mod synth;
 pub mod trace_csv;
 
@@ -32,16 +31,16 @@ pub enum Command {
     Cycle(cycle::CycleArgs),
     /// Fit vehicle parameters to measured AC Wh/mi on drive traces.
     Calibrate(calibrate::CalibrateArgs),
+    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
+    Synth(synth::Args),
+    /// A single corner's share of a stretch's energy against the straights either side.
+    SynthHorizon(synth::HorizonArgs),
     /// Build a road graph file from an OSM extract
     Build(build::Args),
     /// Export curves or stops of a graph file as GeoJSON
     Inspect(inspect::Args),
     /// Ranked routes between points, each driven in simulation and scored
     Route(route::Args),
-    /// Synthesize a drive along a route scenario and score it (velocity synthesis).
-    Synth(synth::Args),
-    /// A single corner's share of a stretch's energy against the straights either side.
-    SynthHorizon(synth::HorizonArgs),
 }
 
 /// Parses the process arguments and runs the chosen subcommand.
@@ -50,10 +49,10 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Cycle(args) => cycle::run(args),
         Command::Calibrate(args) => calibrate::run(args),
+        Command::Synth(args) => synth::run(args),
+        Command::SynthHorizon(args) => synth::run_horizon(args),
         Command::Build(args) => build::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Route(args) => route::run(args),
-        Command::Synth(args) => synth::run(args),
-        Command::SynthHorizon(args) => synth::run_horizon(args),
     }
 }
