@@ -91,7 +91,7 @@ pub fn turn_between(incoming_shape: &[[f64; 2]], outgoing_shape: &[[f64; 2]]) ->
 
 /// The point `distance_m` along `points` from its first point (or the last point when the
 /// line is shorter) and the length actually walked. `None` when the line has no length.
-fn point_along(points: &[[f64; 2]], distance_m: f64) -> Option<([f64; 2], f64)> {
+pub fn point_along(points: &[[f64; 2]], distance_m: f64) -> Option<([f64; 2], f64)> {
     let mut walked = 0.0;
     for w in points.windows(2) {
         let seg = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);

@@ -31,7 +31,7 @@ use std::collections::HashMap;
 
 use crate::geometry::geodesy::LocalProjection;
 use crate::geometry::turns::{
-    CORNER_TANGENT_MAX_M, HEADING_LOOK_M, MIN_TURN_RADIUS_M, STRAIGHT_RADIUS_M,
+    CORNER_TANGENT_MAX_M, HEADING_LOOK_M, MIN_TURN_RADIUS_M, STRAIGHT_RADIUS_M, point_along,
 };
 use crate::graph::{NO_EDGE, RoadGraph, StopControl, edge_flags};
 use crate::powertrain::{EnergyAccumulator, Powertrain, SimResult, Vehicle};
@@ -88,31 +88,6 @@ pub fn is_signal(kind: StopControl) -> bool {
         kind,
         StopControl::TrafficSignals | StopControl::SignalledCrossing
     )
-}
-
-/// The point `distance_m` along local `points` and the length actually walked (as
-/// `geometry::turns` measures headings).
-fn point_along(points: &[[f64; 2]], distance_m: f64) -> Option<([f64; 2], f64)> {
-    let mut walked = 0.0;
-    for w in points.windows(2) {
-        let seg = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-        if !seg.is_finite() {
-            return None;
-        }
-        if walked + seg >= distance_m && seg > 0.0 {
-            let t = (distance_m - walked) / seg;
-            return Some((
-                [
-                    w[0][0] + t * (w[1][0] - w[0][0]),
-                    w[0][1] + t * (w[1][1] - w[0][1]),
-                ],
-                distance_m,
-            ));
-        }
-        walked += seg;
-    }
-    let last = *points.last()?;
-    (walked > 1e-6).then_some((last, walked))
 }
 
 /// Turn angle and effective radius of every turn of the graph, precomputed once (they do
