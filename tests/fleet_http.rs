@@ -13,14 +13,13 @@ use axum::http::{HeaderMap, Method, Request, StatusCode, header};
 use common::TestDb;
 use ecoroute::api::fleet::{Fleet, FleetConfig};
 use ecoroute::api::{AppState, Limits};
-use ecoroute::graph::RoadGraph;
 use ecoroute::jobs::executor::FleetExecutor;
 use ecoroute::jobs::{JobExecutor, JobRunner, RunnerConfig};
 use serde_json::{Value, json};
 use tower::ServiceExt;
 
 fn app(db: &TestDb, config: FleetConfig) -> Router {
-    let state = AppState::new(Arc::new(RoadGraph::default()), Limits::default(), "empty");
+    let state = common::town_state();
     let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::without_graph());
     Fleet::new(db.store.clone(), config, executor).app(state)
 }
@@ -425,7 +424,8 @@ async fn a_routes_job_gives_every_pair_its_result_or_error(db: &TestDb) {
         })
         .expect("a routable pair in the town");
 
-    let state = AppState::new(Arc::clone(&graph), Limits::default(), "town");
+    let state = AppState::new(Arc::clone(&graph), Limits::default(), "town")
+        .expect("routing prepares on the town");
     let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::with_engine(engine));
     let app = Fleet::new(db.store.clone(), open(), Arc::clone(&executor)).app(state);
     let key = db.store.create_key("fleet").await.expect("key").key;

@@ -31,3 +31,33 @@ fn document_lists_the_ops_endpoints() {
         );
     }
 }
+
+#[test]
+fn document_lists_the_fleet_endpoints_with_the_bearer_scheme() {
+    let generated = ecoroute::api::docs::openapi_json().expect("the document renders as JSON");
+    let doc: serde_json::Value = serde_json::from_str(&generated).expect("valid JSON");
+    let operations = [
+        ("/v1/vehicles", "post"),
+        ("/v1/vehicles/{id}", "put"),
+        ("/v1/vehicles/{id}", "delete"),
+        ("/v1/drivers", "post"),
+        ("/v1/drivers/{id}", "put"),
+        ("/v1/drivers/{id}", "delete"),
+        ("/v1/jobs", "post"),
+        ("/v1/jobs", "get"),
+        ("/v1/jobs/{id}", "get"),
+        ("/v1/jobs/{id}/results", "get"),
+    ];
+    for (path, method) in operations {
+        let operation = &doc["paths"][path][method];
+        assert!(operation.is_object(), "{method} {path} is missing");
+        assert_eq!(
+            operation["security"][0]["bearer"],
+            serde_json::json!([]),
+            "{method} {path} does not name the bearer scheme"
+        );
+    }
+    let scheme = &doc["components"]["securitySchemes"]["bearer"];
+    assert_eq!(scheme["type"], "http", "{scheme}");
+    assert_eq!(scheme["scheme"], "bearer", "{scheme}");
+}

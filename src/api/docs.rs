@@ -5,11 +5,12 @@ use axum::Router;
 use axum::http::header;
 use axum::response::IntoResponse;
 use axum::routing::get;
-use utoipa::OpenApi;
+use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa::{Modify, OpenApi};
 use utoipa_swagger_ui::SwaggerUi;
 
 use super::state::AppState;
-use super::{error, native, ops};
+use super::{error, fleet, native, ops, osrm};
 
 #[derive(OpenApi)]
 #[openapi(
@@ -24,21 +25,62 @@ use super::{error, native, ops};
         ops::health,
         ops::ready,
         ops::metrics_text,
+        native::routes::post_routes,
+        native::matrix::post_matrix,
         native::cycles::evaluate_cycle,
         native::profiles::list_vehicles,
         native::profiles::get_vehicle,
         native::profiles::list_drivers,
         native::profiles::get_driver,
         native::features::map_features,
+        fleet::profiles::create_vehicle,
+        fleet::profiles::update_vehicle,
+        fleet::profiles::delete_vehicle,
+        fleet::profiles::create_driver,
+        fleet::profiles::update_driver,
+        fleet::profiles::delete_driver,
+        fleet::jobs::submit,
+        fleet::jobs::list,
+        fleet::jobs::status,
+        fleet::jobs::results,
+        osrm::route::osrm_route,
+        osrm::table::osrm_table,
+        osrm::nearest::osrm_nearest,
     ),
-    components(schemas(error::ErrorBody)),
+    components(schemas(
+        error::ErrorBody,
+        native::features::FeatureKind,
+        fleet::profiles::ProfileBody,
+        fleet::profiles::StoredProfile,
+    )),
+    modifiers(&BearerAuth),
     tags(
         (name = "native", description = "ecoroute's own JSON API"),
         (name = "osrm", description = "OSRM-compatible endpoints"),
+        (name = "fleet", description = "Stored profiles and batch jobs of a tenant (`Authorization: Bearer KEY`)"),
         (name = "ops", description = "Health, readiness and metrics"),
     )
 )]
 pub struct ApiDoc;
+
+/// The `bearer` scheme the fleet endpoints name: `Authorization: Bearer KEY`, a key made by
+/// `ecoroute keys create` (routing endpoints need one too when the server says so).
+struct BearerAuth;
+
+impl Modify for BearerAuth {
+    fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
+        let components = openapi.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(
+                HttpBuilder::new()
+                    .scheme(HttpAuthScheme::Bearer)
+                    .description(Some("An API key from `ecoroute keys create --tenant NAME`"))
+                    .build(),
+            ),
+        );
+    }
+}
 
 /// The document as YAML, exactly as committed in `openapi.yaml`.
 pub fn openapi_yaml() -> Result<String, String> {

@@ -141,14 +141,8 @@ impl ServeFleetArgs {
     ) -> anyhow::Result<(axum::Router, Option<crate::jobs::RunnerHandle>)> {
         let config = self.worker.runner_config()?;
         let store = self.db.open().await?;
-        // Its own engine on the served graph (an empty graph cannot route: cycles only).
-        let executor = match crate::routing::RouteEngine::new(Arc::clone(&state.graph)) {
-            Ok(engine) => FleetExecutor::with_engine(Arc::new(engine)),
-            Err(err) => {
-                tracing::warn!(error = %err, "routes jobs disabled: no routable graph");
-                FleetExecutor::without_graph()
-            }
-        };
+        // The served engine: a state exists only once routing is prepared on its graph.
+        let executor = FleetExecutor::with_engine(Arc::clone(&state.engine));
         let executor: Arc<dyn JobExecutor> = Arc::new(executor);
         let fleet = crate::api::fleet::Fleet::new(
             store.clone(),

@@ -16,14 +16,22 @@
 //!    threshold. Runs of one sign that touch are merged; a sign change always splits.
 //! 4. Angle: the smoothed heading after the run minus the one before. Smoothing conserves
 //!    the total heading change, so this is exact once the run spans the kernel's spread, and
-//!    robust to vertex noise (it averages the heading of the straights either side).
-//!    Runs under `min_angle_deg` are dropped: that is the noise filter, since vertex jitter
-//!    of a few decimetres cannot turn a road by 10° (that needs metres of lateral drift).
-//! 5. Arc: the core of the run, where |curvature| ≥ half its peak, recomputed with a window
-//!    matched to the run (a tight corner is shorter than the detection window). Radius: a
-//!    geometric least-squares circle fit to the input vertices in the core when there are at
-//!    least [`MIN_FIT_POINTS`] of them and the fit is consistent, else arc length / angle.
-//!    Curves whose radius exceeds `max_radius_m` are dropped.
+//!    robust to vertex noise (it averages the heading of the straights either side); where
+//!    both straights are long enough, their directions refine it. At an S-bend's inflection
+//!    the smoothed heading is a rounded peak: the kernel's pull, which depends on the gap
+//!    between the arcs, is added back, and touching curves are measured again from their
+//!    neighbours' positions. Runs under `min_angle_deg` are dropped: that is the noise
+//!    filter, since vertex jitter of a few decimetres cannot turn a road by 10°.
+//! 5. Radius: a least-squares fit of straight–arc–straight, the arc tangent to both
+//!    straights, to the input vertices (searched over log radius), the straights then
+//!    re-measured up to the fitted tangent points and the arc fitted again. Past 160° (a
+//!    hairpin or loop, where the straights are near parallel) or when that fit fails: a
+//!    circle fit to the vertices of the curvature plateau when it has at least
+//!    [`MIN_FIT_POINTS`] of them and agrees, else plateau length over angle. An arc never
+//!    outruns the shape. Curves whose radius exceeds `max_radius_m` are dropped.
+//! 6. Scales: the steps run with the smoothing window and again with four times it, for
+//!    flat curves that vertex noise fragments at the fine scale; see [`detect_curves`] for
+//!    which pass's curve is kept where both found one.
 
 use crate::geometry::geodesy::{LocalProjection, polyline_length_m};
 use crate::graph::{EdgeCurve, Side};
@@ -70,7 +78,11 @@ impl Default for CurveParams {
     }
 }
 
-/// Curves along `shape_lonlat` (travel order), sorted by offset.
+/// Curves along `shape_lonlat` (travel order), sorted by offset. Degenerate shapes
+/// (fewer than three distinct points, non-finite coordinates) have none. A curve of the
+/// coarse pass with radius at least its window replaces the fine curves it overlaps,
+/// unless exactly one fine curve of its side overlaps it and turns at least 97 % as much
+/// (85 % when another coarse curve lies within a coarse window: their kernels overlap).
 pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<EdgeCurve> {
     let Some(line) = Polyline::new(shape_lonlat) else {
         return Vec::new();
@@ -120,19 +132,38 @@ pub fn detect_curves(shape_lonlat: &[[f64; 2]], params: &CurveParams) -> Vec<Edg
         a1 >= b0 && b1 >= a0
     };
     // Where both passes saw the same single curve (one fine curve of the same side turning
-    // at least 85 % as much), the fine one is kept: its kernel is less disturbed by the
-    // neighbouring curves. Where the fine pass saw only a piece of the curve, several
-    // pieces or nothing, the coarse one replaces them.
-    let coarse: Vec<EdgeCurve> = coarse
-        .into_iter()
-        .filter(|c| {
+    // at least 97 % as much, or 85 % when the coarse curve has a neighbour within its
+    // window), the fine one is kept: its kernel is less disturbed by neighbouring curves.
+    // Where the fine pass saw only a piece of the curve, several pieces or nothing, the
+    // coarse one replaces them.
+    // A coarse curve with another within a coarse window of it shares its kernel with
+    // that neighbour, which skews its angle; the fine pass does not suffer from that.
+    let crowded = |c: &EdgeCurve| {
+        coarse.iter().any(|o| {
+            !std::ptr::eq(o, c) && {
+                let ((a0, a1), (b0, b1)) = (span(c), span(o));
+                a1 + coarse_window_m >= b0 && b1 + coarse_window_m >= a0
+            }
+        })
+    };
+    let keep_coarse: Vec<bool> = coarse
+        .iter()
+        .map(|c| {
             let mut seen = fine.iter().filter(|f| overlaps(f, c));
-            let one_to_one = match (seen.next(), seen.next()) {
-                (Some(f), None) => f.side == c.side && f.angle_deg >= 0.85 * c.angle_deg,
+            let fine_agrees = match (seen.next(), seen.next()) {
+                (Some(f), None) => {
+                    let share = f.angle_deg / c.angle_deg;
+                    f.side == c.side && (share >= 0.97 || (share >= 0.85 && crowded(c)))
+                }
                 _ => false,
             };
-            !one_to_one
+            !fine_agrees
         })
+        .collect();
+    let coarse: Vec<EdgeCurve> = coarse
+        .iter()
+        .zip(&keep_coarse)
+        .filter_map(|(c, &keep)| keep.then_some(*c))
         .collect();
     let mut curves: Vec<EdgeCurve> = fine
         .into_iter()
@@ -267,11 +298,11 @@ fn detect_at(
             let from_m = first as f64 * ds;
             let to_m = ((last + 2) as f64 * ds).min(line.length_m);
             let vertices = line.vertices_between(from_m, to_m);
-            let mut fitted = fit_tangent_arc(vertices, &before, &after, params);
+            let mut fitted = fit_tangent_arc(vertices, &before, &after, turned_rad, params);
             // The run reaches half a window past the arc on either side, so the first straights
             // stop short of it. Refit them from the tangent points the fit implies, right up to
             // the arc (still within the neighbouring runs), and fit again.
-            for _ in 0..2 {
+            for _ in 0..TANGENT_REFITS {
                 let Some(radius_m) = fitted else { break };
                 let half_arc_m = radius_m * turned_rad.abs() / 2.0;
                 let arc_first =
@@ -297,7 +328,7 @@ fn detect_at(
                         turned_rad = refined;
                     }
                 }
-                match fit_tangent_arc(vertices, &before, &after, params) {
+                match fit_tangent_arc(vertices, &before, &after, turned_rad, params) {
                     Some(radius) => fitted = Some(radius),
                     None => break,
                 }
@@ -317,6 +348,17 @@ fn detect_at(
                     detect_window_m,
                 )
             })?;
+            // The arc lies about within the run (a flat one may outrun it a little, the run
+            // being where the noisy curvature clears the threshold): a fit implying an arc
+            // twice as long went astray (seen on a multi-turn spiral ramp), and the run's
+            // length over the angle is the better estimate.
+            let run_len_m = to_m - from_m;
+            let radius_m = if radius_m * turned_rad.abs() > 2.0 * run_len_m {
+                run_len_m / turned_rad.abs()
+            } else {
+                // And never longer than the whole shape.
+                radius_m.min(line.length_m / turned_rad.abs())
+            };
             if radius_m > params.max_radius_m {
                 return None;
             }
@@ -419,6 +461,10 @@ fn detect_at(
     }
     measured.into_iter().flatten().map(|m| m.curve).collect()
 }
+
+/// Times the straights are re-measured from the arc's fitted tangent points and the arc
+/// refitted (a second refit changed no result of the test sweep and costs a third more).
+const TANGENT_REFITS: usize = 1;
 
 /// Passes that re-measure touching curves from their neighbours' last positions.
 const REFINE_PASSES: usize = 2;
@@ -534,7 +580,7 @@ impl Polyline {
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 fn unwrap_near(h: f64, reference: f64) -> f64 {
@@ -673,18 +719,25 @@ fn tangent(samples: &[[f64; 2]], from: usize, to: usize, fallback_heading: f64) 
 
 /// Radius of the circle tangent to both straights that best fits `vertices` (least squares
 /// of the distance to straight-arc-straight), searched over log radius. `None` when the
-/// straights are (nearly) parallel, as in a hairpin, where that circle is ill-defined.
+/// straights are (nearly) parallel, as in a hairpin, where that circle is ill-defined, or
+/// disagree with the run's turn `turned_rad`.
 fn fit_tangent_arc(
     vertices: &[[f64; 2]],
     before: &Tangent,
     after: &Tangent,
+    turned_rad: f64,
     params: &CurveParams,
 ) -> Option<f64> {
     let (u1, u2) = (before.dir, after.dir);
     let cross = u1[0] * u2[1] - u1[1] * u2[0];
     let theta = cross.atan2(u1[0] * u2[0] + u1[1] * u2[1]);
+    // The straights' angle only says the turn modulo 360°: past 160° either way (a
+    // hairpin, or a loop whose straights cross), or on the other side from the run's own
+    // turn, it describes another curve.
     if theta.abs() < params.min_angle_deg.to_radians() / 2.0
         || theta.abs() > 160f64.to_radians()
+        || turned_rad.abs() > 160f64.to_radians()
+        || theta.signum() != turned_rad.signum()
         || vertices.len() < 3
     {
         return None;
@@ -709,43 +762,42 @@ fn fit_tangent_arc(
         let c = [p1[0] + t * u1[0], p1[1] + t * u1[1]];
         let t1 = [c[0] - radius_m * n1[0], c[1] - radius_m * n1[1]];
         let t2 = [c[0] - radius_m * n2[0], c[1] - radius_m * n2[1]];
-        let a1 = (t1[1] - c[1]).atan2(t1[0] - c[0]);
+        let (r1, r2) = ([t1[0] - c[0], t1[1] - c[1]], [t2[0] - c[0], t2[1] - c[1]]);
+        let turn = if left { 1.0 } else { -1.0 };
         let mut sum = 0.0;
         for &p in vertices {
             let along1 = (p[0] - t1[0]) * u1[0] + (p[1] - t1[1]) * u1[1];
             let along2 = (p[0] - t2[0]) * u2[0] + (p[1] - t2[1]) * u2[1];
-            let pa = (p[1] - c[1]).atan2(p[0] - c[0]);
-            let swept = if left { pa - a1 } else { a1 - pa }.rem_euclid(std::f64::consts::TAU);
-            let d_arc = if swept <= theta.abs() {
-                (dist(p, c) - radius_m).abs()
-            } else {
-                f64::INFINITY
-            };
-            let d_line1 = if along1 <= 0.0 {
-                ((p[0] - t1[0]) * n1[0] + (p[1] - t1[1]) * n1[1]).abs()
-            } else {
-                f64::INFINITY
-            };
-            let d_line2 = if along2 >= 0.0 {
-                ((p[0] - t2[0]) * n2[0] + (p[1] - t2[1]) * n2[1]).abs()
-            } else {
-                f64::INFINITY
-            };
-            let d = d_arc
-                .min(d_line1)
-                .min(d_line2)
-                .min(dist(p, t1))
-                .min(dist(p, t2));
-            sum += d * d;
+            // Inside the arc's sector (it turns less than 180°): between the radii to the
+            // tangent points, in the direction of the turn.
+            let rp = [p[0] - c[0], p[1] - c[1]];
+            let in_sector = turn * (r1[0] * rp[1] - r1[1] * rp[0]) >= 0.0
+                && turn * (rp[0] * r2[1] - rp[1] * r2[0]) >= 0.0;
+            // Squared distance to the nearest of arc, either straight and the tangent
+            // points (hypot is slow and its care for overflow needless at these scales).
+            let sq = |v: f64| v * v;
+            let mut d2 = sq(p[0] - t1[0]) + sq(p[1] - t1[1]);
+            d2 = d2.min(sq(p[0] - t2[0]) + sq(p[1] - t2[1]));
+            if in_sector {
+                d2 = d2.min(sq((rp[0] * rp[0] + rp[1] * rp[1]).sqrt() - radius_m));
+            }
+            if along1 <= 0.0 {
+                d2 = d2.min(sq((p[0] - t1[0]) * n1[0] + (p[1] - t1[1]) * n1[1]));
+            }
+            if along2 >= 0.0 {
+                d2 = d2.min(sq((p[0] - t2[0]) * n2[0] + (p[1] - t2[1]) * n2[1]));
+            }
+            sum += d2;
         }
         sum.is_finite().then_some(sum)
     };
-    // Coarse scan over log radius, then golden-section refinement around the best.
+    // Coarse scan over log radius (steps of about 27 %), then golden-section refinement
+    // of the bracket around the best to 0.1 %.
     let (lo, hi) = (
         (params.min_radius_m / 2.0).max(0.5).ln(),
         (params.max_radius_m * 2.0).ln(),
     );
-    let steps = 60;
+    let steps = 32;
     let at = |i: usize| lo + (hi - lo) * i as f64 / steps as f64;
     let mut best = (f64::INFINITY, 0usize);
     for i in 0..=steps {
@@ -760,15 +812,20 @@ fn fit_tangent_arc(
     }
     let (mut a, mut b) = (at(best.1.saturating_sub(1)), at((best.1 + 1).min(steps)));
     let golden = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..30 {
-        let x1 = b - golden * (b - a);
-        let x2 = a + golden * (b - a);
-        let c1 = cost(x1.exp()).unwrap_or(f64::INFINITY);
-        let c2 = cost(x2.exp()).unwrap_or(f64::INFINITY);
+    let eval = |x: f64| cost(x.exp()).unwrap_or(f64::INFINITY);
+    let (mut x1, mut x2) = (b - golden * (b - a), a + golden * (b - a));
+    let (mut c1, mut c2) = (eval(x1), eval(x2));
+    while b - a > 1e-3 {
         if c1 <= c2 {
             b = x2;
+            (x2, c2) = (x1, c1);
+            x1 = b - golden * (b - a);
+            c1 = eval(x1);
         } else {
             a = x1;
+            (x1, c1) = (x2, c2);
+            x2 = a + golden * (b - a);
+            c2 = eval(x2);
         }
     }
     Some(((a + b) / 2.0).exp())
@@ -1101,6 +1158,83 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn hairpins_give_their_radius_and_angle() {
+        // Mountain hairpins turn 180° and more, where the straights either side are
+        // parallel and the tangent-arc fit is ill-posed: the fallback must hold.
+        let params = CurveParams::default();
+        let mut failures = Vec::new();
+        let mut worst: f64 = 0.0;
+        for &radius in &[12.0f64, 20.0, 35.0, 60.0] {
+            for &angle_deg in &[170.0f64, 180.0, 200.0] {
+                for &spacing in &[2.0, 5.0] {
+                    let arc_m = radius * angle_deg.to_radians();
+                    for seed in 0..5u64 {
+                        let shape = road(
+                            &[(80.0, 0.0), (arc_m, 1.0 / radius), (80.0, 0.0)],
+                            spacing,
+                            0.5,
+                            seed,
+                        );
+                        let curves = detect_curves(&shape, &params);
+                        let tol = if arc_m >= WELL_SAMPLED_VERTICES * spacing {
+                            0.10
+                        } else {
+                            0.25
+                        };
+                        let ok = curves.len() == 1 && {
+                            let c = curves[0];
+                            let r_err = (f64::from(c.radius_m) - radius).abs() / radius;
+                            worst = worst.max(r_err);
+                            c.side == Side::Left
+                                && (f64::from(c.angle_deg) - angle_deg).abs() <= 5.0
+                                && r_err <= tol
+                        };
+                        if !ok {
+                            failures.push(format!(
+                                "R={radius} angle={angle_deg} spacing={spacing} seed={seed}: {curves:?}"
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("hairpins: worst radius error {:.1} %", 100.0 * worst);
+        assert!(failures.is_empty(), "{}", failures.join("\n"));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(256))]
+        /// Off the sweep's grid: any radius (10–500 m), angle (30–160°), spacing (2–20 m)
+        /// and noise seed.
+        #[test]
+        fn random_arcs_give_radius_and_angle(
+            log_radius in 10f64.ln()..500f64.ln(),
+            angle_deg in 30.0f64..160.0,
+            spacing in 2.0f64..20.0,
+            left in proptest::bool::ANY,
+            seed in 0u64..1_000_000,
+        ) {
+            let radius = log_radius.exp();
+            let arc_m = radius * angle_deg.to_radians();
+            proptest::prop_assume!(arc_m >= 4.0 * spacing);
+            let k = if left { 1.0 / radius } else { -1.0 / radius };
+            let lead = 60.0 + 3.0 * spacing;
+            let shape = road(&[(lead, 0.0), (arc_m, k), (lead, 0.0)], spacing, 0.5, seed);
+            let curves = detect_curves(&shape, &CurveParams::default());
+            proptest::prop_assert_eq!(curves.len(), 1, "{:?}", curves);
+            let c = curves[0];
+            // Short arcs (4 to 8 vertices) drawn at random spacings fare worse than on the
+            // sweep's grid: a 50° arc of 12 m radius at 2.3 m spacing came out at 8.2 m.
+            // They are held to 40 % here; well-sampled ones to the sweep's 10 %.
+            let tol = if arc_m >= WELL_SAMPLED_VERTICES * spacing { 0.10 } else { 0.40 };
+            let r_err = (f64::from(c.radius_m) - radius).abs() / radius;
+            proptest::prop_assert!(r_err <= tol, "radius {} vs {radius}: {c:?}", c.radius_m);
+            proptest::prop_assert!((f64::from(c.angle_deg) - angle_deg).abs() <= 5.0, "{c:?}");
+            proptest::prop_assert_eq!(c.side, if left { Side::Left } else { Side::Right });
+        }
+    }
+
+    #[test]
     fn jittery_straight_roads_have_no_curves() {
         let params = CurveParams::default();
         for &spacing in &[2.0, 5.0, 10.0, 20.0] {
@@ -1209,6 +1343,43 @@ pub(crate) mod tests {
                     "{b:?} {m:?}"
                 );
                 assert!((b.angle_deg - m.angle_deg).abs() < 0.5, "{b:?} {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn coarsely_drawn_short_shapes_do_not_break_the_detector() {
+        // Few vertices far apart on a short shape: every window bound collides. Found on
+        // the Malta extract. Whatever is reported must be sane.
+        let proj = LocalProjection::new(ORIGIN);
+        let params = CurveParams::default();
+        for (shape, expect_side) in [
+            (
+                vec![[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]],
+                Some(Side::Left),
+            ),
+            (
+                vec![[0.0, 0.0], [60.0, 0.0], [120.0, -60.0], [120.0, -120.0]],
+                Some(Side::Right),
+            ),
+            (vec![[0.0, 0.0], [300.0, 0.0], [300.0, 3.0]], None),
+            (
+                vec![[0.0, 0.0], [5.0, 0.0], [5.0, 400.0], [0.0, 400.0]],
+                None,
+            ),
+        ] {
+            let lonlat: Vec<[f64; 2]> = shape.iter().map(|&p| proj.to_lonlat(p)).collect();
+            let curves = detect_curves(&lonlat, &params);
+            for c in &curves {
+                assert!(c.radius_m.is_finite() && c.radius_m >= params.min_radius_m as f32);
+                assert!(c.angle_deg > 0.0 && c.angle_deg <= 360.0, "{c:?}");
+                assert!(c.offset_m >= 0.0 && c.arc_length_m > 0.0, "{c:?}");
+            }
+            if let Some(side) = expect_side {
+                assert!(
+                    curves.iter().any(|c| c.side == side),
+                    "{shape:?}: {curves:?}"
+                );
             }
         }
     }

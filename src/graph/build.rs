@@ -25,6 +25,7 @@ use rayon::prelude::*;
 use crate::elevation::{ElevationError, ElevationParams, SrtmTiles, graph_shape_elevation};
 use crate::geometry::curves::{CurveParams, detect_curves, reverse_curves};
 use crate::geometry::geodesy::polyline_length_m;
+use crate::geometry::turns::turn_between;
 use crate::graph::{
     NO_EDGE, RestrictionKind, RoadClass, RoadGraph, StopControl, TurnRestriction, edge_flags,
 };
@@ -48,6 +49,8 @@ pub enum BuildError {
     },
     #[error("the extract has no drivable road network (no car road with two known nodes)")]
     EmptyNetwork,
+    #[error("{}: the extract has no drivable road network (no car road with two known nodes)", .0.display())]
+    EmptyExtract(std::path::PathBuf),
     #[error("the road network is too large for 32-bit indices ({0} items)")]
     TooLarge(usize),
     #[error(transparent)]
@@ -192,8 +195,19 @@ pub struct BuildSummary {
     /// Control nodes on drivable ways that fell into a dropped component.
     pub stops_in_dropped_components: u64,
     pub restrictions: u64,
-    /// Via-node restrictions whose ways or node did not match the graph.
+    /// Via-node restrictions whose ways or node did not match the graph (the sum of the
+    /// three below).
     pub restrictions_unmatched: u64,
+    /// ... because a way or the via node is not in the graph (outside the extract, not a
+    /// car road, or in a dropped component).
+    pub restrictions_missing: u64,
+    /// ... because the from-way does not arrive at the via node or the to-way does not
+    /// leave it (they do not touch it, or a one-way runs the other way: the turn cannot be
+    /// made anyway).
+    pub restrictions_no_such_turn: u64,
+    /// ... because a way passing through the via node leaves more than one turn and the
+    /// value's turn (left, right, ...) does not single out the ones meant.
+    pub restrictions_ambiguous: u64,
     pub barriers_on_roads: u64,
     pub dropped: Dropped,
     pub read: ReadStats,
@@ -252,7 +266,10 @@ fn build_with_progress(
     progress.advance(1);
     progress.finish();
     timer.lap(Phase::Read);
-    build_inner(data, options, progress, &mut timer)
+    build_inner(data, options, progress, &mut timer).map_err(|e| match e {
+        BuildError::EmptyNetwork => BuildError::EmptyExtract(path.to_path_buf()),
+        other => other,
+    })
 }
 
 #[derive(Default)]
@@ -721,6 +738,7 @@ fn build_inner(
             (via, way_index(r.from_way), way_index(r.to_way))
         else {
             summary.restrictions_unmatched += 1;
+            summary.restrictions_missing += 1;
             continue;
         };
         let way_of = |e: u32| segments[drafts[e as usize].seg as usize].way as usize;
@@ -731,24 +749,48 @@ fn build_inner(
             .filter(|&e| way_of(e) == from_w)
             .collect();
         let to: Vec<u32> = g.out_edges(via).filter(|&e| way_of(e) == to_w).collect();
-        let usable = match r.kind {
-            RestrictionKind::No => !from.is_empty() && !to.is_empty(),
-            // "Only" must name one turn; a to-way passing through the via node is ambiguous.
-            RestrictionKind::Only => !from.is_empty() && to.len() == 1,
-        };
-        if !usable {
+        // A from-way passing through the via node arrives from both sides, a to-way
+        // passing through leaves to both: then the turn the value names (left, right,
+        // straight, U-turn) picks the pairs meant. Where the value names no turn, or no
+        // pair has that shape, the restriction is ambiguous and counted as unmatched.
+        if from.is_empty() || to.is_empty() {
             summary.restrictions_unmatched += 1;
+            summary.restrictions_no_such_turn += 1;
             continue;
         }
-        for &f in &from {
-            for &t in &to {
-                g.restrictions.push(TurnRestriction {
-                    from_edge: f,
-                    via_node: via,
-                    to_edge: t,
-                    kind: r.kind,
-                });
-            }
+        let mut pairs: Vec<(u32, u32)> = from
+            .iter()
+            .flat_map(|&f| to.iter().map(move |&t| (f, t)))
+            .collect();
+        if from.len() > 1 || to.len() > 1 {
+            pairs = match r.turn {
+                Some(turn) => pairs
+                    .into_iter()
+                    .filter(|&(f, t)| {
+                        turn.matches(turn_between(g.edge_shape(f), g.edge_shape(t)).angle_deg)
+                    })
+                    .collect(),
+                None => Vec::new(),
+            };
+        }
+        // An "only" turn must be one turn per approach.
+        let ambiguous_only = r.kind == RestrictionKind::Only && {
+            let mut f: Vec<u32> = pairs.iter().map(|p| p.0).collect();
+            f.dedup();
+            f.len() != pairs.len()
+        };
+        if pairs.is_empty() || ambiguous_only {
+            summary.restrictions_unmatched += 1;
+            summary.restrictions_ambiguous += 1;
+            continue;
+        }
+        for (f, t) in pairs {
+            g.restrictions.push(TurnRestriction {
+                from_edge: f,
+                via_node: via,
+                to_edge: t,
+                kind: r.kind,
+            });
         }
     }
     g.restrictions

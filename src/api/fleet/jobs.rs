@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 
 use super::profiles::{tenant, validated};
 use super::{Fleet, store_error};
-use crate::api::error::ApiError;
+use crate::api::error::{ApiError, ErrorBody};
 use crate::api::extract::{ApiJson, ApiQuery};
 use crate::api::state::Caller;
 use crate::powertrain;
@@ -88,6 +88,25 @@ async fn resolve_stored(
     Ok(())
 }
 
+/// Queues a batch job; workers in any replica run it.
+///
+/// Kinds: `routes` (`pairs` of `origin`/`destination`), `matrix` (`sources`,
+/// `destinations`; one result per source row), `cycles` (`traces`). `vehicle` and
+/// `driver` take a preset name, a stored profile id or an inline document;
+/// `callback_url` is POSTed the finished job's status.
+#[utoipa::path(post, path = "/v1/jobs", tag = "fleet",
+    security(("bearer" = [])),
+    request_body(content = Object, description = "`kind` and that kind's fields", example = json!({
+        "kind": "routes", "vehicle": "volt-2013",
+        "pairs": [{"origin": [14.5035, 35.8989], "destination": [14.4950, 35.9050]}]
+    })),
+    responses(
+        (status = 202, description = "Queued: the job (`id`, `status`, `progress`, ...); Location: its URL", body = Object),
+        (status = 400, description = "Unknown kind, malformed or over-size request", body = ErrorBody),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 404, description = "Unknown vehicle or driver", body = ErrorBody),
+        (status = 429, description = "Over the key's rate limit (see Retry-After)", body = ErrorBody),
+    ))]
 pub async fn submit(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -140,6 +159,13 @@ pub async fn submit(
     Ok(response)
 }
 
+/// The tenant's newest jobs.
+#[utoipa::path(get, path = "/v1/jobs", tag = "fleet",
+    security(("bearer" = [])),
+    responses(
+        (status = 200, description = "`jobs`: the newest 100 jobs, newest first", body = Object),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+    ))]
 pub async fn list(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -155,6 +181,15 @@ pub async fn list(
     ))
 }
 
+/// A job's status (`queued`, `running`, `done`, `failed`) and progress.
+#[utoipa::path(get, path = "/v1/jobs/{id}", tag = "fleet",
+    security(("bearer" = [])),
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "`id`, `kind`, `status`, `progress` {done, total, fraction}, `error`, `attempts`, `callback`, times, `results` URL", body = Object),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 404, description = "No such job for this tenant", body = ErrorBody),
+    ))]
 pub async fn status(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -169,14 +204,26 @@ pub async fn status(
     Ok(Json(job_view(&job)))
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
 pub struct ResultsQuery {
     /// Results with an index above this one (the `next` link sets it).
     pub after: Option<u64>,
     pub limit: Option<u32>,
 }
 
+/// A page of a job's results in index order, each with the `index` of its item and its
+/// `result` or `error`; `next` links to the following page while more remain.
+#[utoipa::path(get, path = "/v1/jobs/{id}/results", tag = "fleet",
+    security(("bearer" = [])),
+    params(("id" = String, Path, description = "Job id"), ResultsQuery),
+    responses(
+        (status = 200, description = "`id`, `status`, `results` [{index, result | error}], `next`", body = Object),
+        (status = 400, description = "Bad `after` or `limit`", body = ErrorBody),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 404, description = "No such job for this tenant", body = ErrorBody),
+    ))]
 pub async fn results(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,

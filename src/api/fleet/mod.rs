@@ -12,8 +12,8 @@
 //! tenant's profile or job answers 404, exactly like an id that never existed.
 
 mod auth;
-mod jobs;
-mod profiles;
+pub(crate) mod jobs;
+pub(crate) mod profiles;
 
 use std::sync::Arc;
 

@@ -18,19 +18,28 @@ use axum::extract::{Path, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 use super::{Fleet, codes, store_error};
-use crate::api::error::ApiError;
+use crate::api::error::{ApiError, ErrorBody};
 use crate::api::extract::ApiJson;
 use crate::api::state::Caller;
 use crate::powertrain::Vehicle;
 use crate::store::{Profile, ProfileKind};
 use crate::synth::Driver;
 
-#[derive(Debug, Deserialize)]
+/// What `POST` and `PUT` take: a name and the profile document (what `GET` answers
+/// posts back as it is).
+#[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({"name": "night shift", "document": {
+    "a_lat_max_mps2": 2.8, "delta_c_max_per_km": 2.0, "accel_peak_mps2": 1.6,
+    "decel_peak_mps2": 1.8, "jerk_mps3": 0.9, "easement_time_s": 2.2
+}}))]
 pub struct ProfileBody {
     pub name: String,
+    /// A `powertrain::Vehicle` or `synth::Driver` document, validated like a preset.
+    #[schema(value_type = Object)]
     pub document: serde_json::Value,
     /// As `GET` returns it; accepted so that a GET answer posts back, then ignored.
     #[serde(default)]
@@ -53,12 +62,13 @@ pub struct ProfileBody {
 }
 
 /// A stored profile as the API shows it.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, ToSchema)]
 pub struct StoredProfile {
     pub id: String,
     pub name: String,
     pub preset: bool,
     pub version: i64,
+    #[schema(value_type = Object)]
     pub document: serde_json::Value,
     pub created_ms: i64,
     pub updated_ms: i64,
@@ -212,6 +222,15 @@ async fn delete(
     Ok(StatusCode::NO_CONTENT)
 }
 
+/// Stores a new vehicle profile of the caller's tenant.
+#[utoipa::path(post, path = "/v1/vehicles", tag = "fleet", request_body = ProfileBody,
+    security(("bearer" = [])),
+    responses(
+        (status = 201, description = "The stored profile (ETag: its version; Location: its URL)", body = StoredProfile),
+        (status = 400, description = "Malformed body or an invalid document (the error names the field)", body = ErrorBody),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 429, description = "Over the key's rate limit (see Retry-After)", body = ErrorBody),
+    ))]
 pub async fn create_vehicle(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -220,6 +239,15 @@ pub async fn create_vehicle(
     create(fleet, caller, ProfileKind::Vehicle, body).await
 }
 
+/// Stores a new driver profile of the caller's tenant.
+#[utoipa::path(post, path = "/v1/drivers", tag = "fleet", request_body = ProfileBody,
+    security(("bearer" = [])),
+    responses(
+        (status = 201, description = "The stored profile (ETag: its version; Location: its URL)", body = StoredProfile),
+        (status = 400, description = "Malformed body or an invalid document (the error names the field)", body = ErrorBody),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 429, description = "Over the key's rate limit (see Retry-After)", body = ErrorBody),
+    ))]
 pub async fn create_driver(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -228,6 +256,22 @@ pub async fn create_driver(
     create(fleet, caller, ProfileKind::Driver, body).await
 }
 
+/// Replaces a stored vehicle profile, if it is still at the version named.
+#[utoipa::path(put, path = "/v1/vehicles/{id}", tag = "fleet", request_body = ProfileBody,
+    security(("bearer" = [])),
+    params(
+        ("id" = String, Path, description = "Stored profile id"),
+        ("If-Match" = Option<String>, Header, description = "The ETag (quoted version) this update is based on; or `version` in the body"),
+    ),
+    responses(
+        (status = 200, description = "The updated profile (ETag: its new version)", body = StoredProfile),
+        (status = 400, description = "Malformed body or an invalid document", body = ErrorBody),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 404, description = "No such profile for this tenant", body = ErrorBody),
+        (status = 412, description = "Someone else changed it first (VersionConflict)", body = ErrorBody),
+        (status = 428, description = "Neither If-Match nor a version was given", body = ErrorBody),
+        (status = 429, description = "Over the key's rate limit (see Retry-After)", body = ErrorBody),
+    ))]
 pub async fn update_vehicle(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -238,6 +282,22 @@ pub async fn update_vehicle(
     update(fleet, caller, ProfileKind::Vehicle, id, headers, body).await
 }
 
+/// Replaces a stored driver profile, if it is still at the version named.
+#[utoipa::path(put, path = "/v1/drivers/{id}", tag = "fleet", request_body = ProfileBody,
+    security(("bearer" = [])),
+    params(
+        ("id" = String, Path, description = "Stored profile id"),
+        ("If-Match" = Option<String>, Header, description = "The ETag (quoted version) this update is based on; or `version` in the body"),
+    ),
+    responses(
+        (status = 200, description = "The updated profile (ETag: its new version)", body = StoredProfile),
+        (status = 400, description = "Malformed body or an invalid document", body = ErrorBody),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 404, description = "No such profile for this tenant", body = ErrorBody),
+        (status = 412, description = "Someone else changed it first (VersionConflict)", body = ErrorBody),
+        (status = 428, description = "Neither If-Match nor a version was given", body = ErrorBody),
+        (status = 429, description = "Over the key's rate limit (see Retry-After)", body = ErrorBody),
+    ))]
 pub async fn update_driver(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -248,6 +308,20 @@ pub async fn update_driver(
     update(fleet, caller, ProfileKind::Driver, id, headers, body).await
 }
 
+/// Deletes a stored vehicle profile (at the version named by `If-Match`, if any).
+#[utoipa::path(delete, path = "/v1/vehicles/{id}", tag = "fleet",
+    security(("bearer" = [])),
+    params(
+        ("id" = String, Path, description = "Stored profile id"),
+        ("If-Match" = Option<String>, Header, description = "Delete only at this ETag (quoted version)"),
+    ),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 404, description = "No such profile for this tenant", body = ErrorBody),
+        (status = 412, description = "It has changed since that version (VersionConflict)", body = ErrorBody),
+        (status = 429, description = "Over the key's rate limit (see Retry-After)", body = ErrorBody),
+    ))]
 pub async fn delete_vehicle(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
@@ -257,6 +331,20 @@ pub async fn delete_vehicle(
     delete(fleet, caller, ProfileKind::Vehicle, id, headers).await
 }
 
+/// Deletes a stored driver profile (at the version named by `If-Match`, if any).
+#[utoipa::path(delete, path = "/v1/drivers/{id}", tag = "fleet",
+    security(("bearer" = [])),
+    params(
+        ("id" = String, Path, description = "Stored profile id"),
+        ("If-Match" = Option<String>, Header, description = "Delete only at this ETag (quoted version)"),
+    ),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 401, description = "No or unknown API key", body = ErrorBody),
+        (status = 404, description = "No such profile for this tenant", body = ErrorBody),
+        (status = 412, description = "It has changed since that version (VersionConflict)", body = ErrorBody),
+        (status = 429, description = "Over the key's rate limit (see Retry-After)", body = ErrorBody),
+    ))]
 pub async fn delete_driver(
     State(fleet): State<Fleet>,
     caller: Option<Extension<Caller>>,
