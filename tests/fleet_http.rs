@@ -490,3 +490,110 @@ async fn a_routes_job_gives_every_pair_its_result_or_error(db: &TestDb) {
     );
     assert!(results[1]["error"].is_string(), "{page}");
 }
+
+on_both_backends!(a_matrix_job_gives_every_row_with_its_index);
+async fn a_matrix_job_gives_every_row_with_its_index(db: &TestDb) {
+    use ecoroute::routing::{DEFAULT_SNAP_RADIUS_M, MatrixRequest, RouteEngine};
+    let graph = common::town_graph();
+    let engine = Arc::new(RouteEngine::new(Arc::clone(&graph)).expect("engine"));
+    let vehicle = ecoroute::powertrain::presets::get("volt-2013").expect("vehicle");
+    let driver = ecoroute::synth::drivers::get("typical").expect("driver");
+    let sources = vec![common::a(), common::n1(), common::b()];
+    let destinations = vec![common::b(), common::c()];
+    // The same matrix in one call, to compare each row with.
+    let direct = engine
+        .matrix(&MatrixRequest {
+            sources: sources.clone(),
+            destinations: destinations.clone(),
+            vehicle,
+            driver,
+            snap_radius_m: DEFAULT_SNAP_RADIUS_M,
+        })
+        .expect("the town's corners are routable");
+
+    let state = AppState::new(Arc::clone(&graph), Limits::default(), "town")
+        .expect("routing prepares on the town");
+    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::with_engine(engine));
+    let app = Fleet::new(db.store.clone(), open(), Arc::clone(&executor)).app(state);
+    let key = db.store.create_key("fleet").await.expect("key").key;
+
+    // Over the size bound, or without sources: refused at submission.
+    let too_many: Vec<[f64; 2]> = vec![common::a(); 1001];
+    for bad in [
+        json!({"kind": "matrix", "sources": [common::a()], "destinations": too_many}),
+        json!({"kind": "matrix", "destinations": [common::a()]}),
+        json!({"kind": "matrix", "sources": [[200.0, 0.0]]}),
+    ] {
+        let (status, _, answer) =
+            call(&app, Method::POST, "/v1/jobs", Some(&key), &[], Some(bad)).await;
+        assert_eq!(status, StatusCode::BAD_REQUEST, "{answer}");
+    }
+
+    let mut job_sources: Vec<[f64; 2]> = sources.clone();
+    // A source far from any road: its row carries its error.
+    job_sources.insert(1, [0.0, 0.0]);
+    let body = json!({
+        "kind": "matrix",
+        "vehicle": "volt-2013",
+        "driver": "typical",
+        "sources": job_sources,
+        "destinations": destinations,
+    });
+    let (status, _, job) = call(&app, Method::POST, "/v1/jobs", Some(&key), &[], Some(body)).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    assert_eq!(job["progress"]["total"], json!(4), "{job}");
+    let id = job["id"].as_str().expect("id").to_owned();
+    let runner = JobRunner::new(
+        db.store.clone(),
+        executor,
+        RunnerConfig {
+            workers: 1,
+            poll_interval: Duration::from_millis(20),
+            ..RunnerConfig::default()
+        },
+    )
+    .spawn();
+    let start = std::time::Instant::now();
+    loop {
+        let uri = format!("/v1/jobs/{id}");
+        let (_, _, job) = call(&app, Method::GET, &uri, Some(&key), &[], None).await;
+        if job["status"] == json!("done") {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "job never finished: {job}"
+        );
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    runner.stop().await;
+    // Two pages of two rows, to see the indices carried across pages.
+    let mut results = Vec::new();
+    let mut uri = format!("/v1/jobs/{id}/results?limit=2");
+    loop {
+        let (status, _, page) = call(&app, Method::GET, &uri, Some(&key), &[], None).await;
+        assert_eq!(status, StatusCode::OK, "{page}");
+        results.extend(page["results"].as_array().expect("results").iter().cloned());
+        match page["next"].as_str() {
+            Some(next) => uri = next.to_owned(),
+            None => break,
+        }
+    }
+    let indices: Vec<u64> = results
+        .iter()
+        .map(|r| r["index"].as_u64().expect("index"))
+        .collect();
+    assert_eq!(indices, vec![0, 1, 2, 3]);
+    assert!(results[1]["error"].is_string(), "{}", results[1]);
+    for (row, result) in [(0, &results[0]), (1, &results[2]), (2, &results[3])] {
+        let got = &result["result"];
+        assert_eq!(got["durations_s"], json!(direct.durations_s[row]), "{got}");
+        assert_eq!(got["distances_m"], json!(direct.distances_m[row]), "{got}");
+        assert_eq!(got["energies_wh"], json!(direct.energies_wh[row]), "{got}");
+        assert_eq!(
+            got["source"]["location"],
+            json!(direct.sources[row].location_lonlat),
+            "{got}"
+        );
+    }
+}

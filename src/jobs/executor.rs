@@ -10,6 +10,13 @@
 //! [lon, lat]}, ...], "vehicle": {...}, "driver": {...}}` — item `i` is the best route of
 //! pair `i` by energy, summarised (distance, time, DC and AC energy, Wh/km, arrival SOC,
 //! savings against the fastest); a pair that cannot be snapped or routed gets its error.
+//!
+//! Kind `matrix` (with a road graph): `{"sources": [[lon, lat], ...], "destinations":
+//! [...]?, "vehicle", "driver", "snap_radius_m"?}` — item `i` is row `i` of
+//! [`RouteEngine::matrix`], source `i` to every destination (the sources when
+//! `destinations` is absent, as in `POST /v1/matrix`): `durations_s`, `distances_m`,
+//! `energies_wh` (`null` where unreachable) and the snapped `source`. A source that cannot
+//! be snapped gets its error; so does every row when a destination cannot.
 
 use serde::Deserialize;
 use serde_json::{Value, json};
@@ -18,14 +25,27 @@ use std::sync::Arc;
 
 use super::JobExecutor;
 use crate::powertrain::{self, DriveTrace, Vehicle};
-use crate::routing::{RouteEngine, RouteRequest};
+use crate::routing::{DEFAULT_SNAP_RADIUS_M, MatrixRequest, RouteEngine, RouteRequest};
 use crate::synth::{self, Driver};
 
 /// Job kinds [`FleetExecutor`] runs (`routes` only with a road graph).
-pub const KINDS: &[&str] = &["cycles", "routes"];
+pub const KINDS: &[&str] = &["cycles", "routes", "matrix"];
 
 /// Most pairs in one `routes` job.
 pub const MAX_PAIRS: usize = 100_000;
+
+/// Most sources (rows) of one `matrix` job: a batch may be far bigger than `POST
+/// /v1/matrix`'s default 200, each row is one one-to-many search.
+pub const MAX_MATRIX_SOURCES: usize = 10_000;
+
+/// Most destinations of one `matrix` job (the width of every row).
+pub const MAX_MATRIX_DESTINATIONS: usize = 1_000;
+
+/// Most cells of one `matrix` job.
+pub const MAX_MATRIX_JOB_CELLS: usize = 1_000_000;
+
+/// Largest `snap_radius_m` a `matrix` job may ask for (the server's default limit).
+pub const MAX_SNAP_RADIUS_M: f64 = 5_000.0;
 
 /// Most traces in one `cycles` job.
 pub const MAX_TRACES: usize = 10_000;
@@ -98,6 +118,46 @@ fn vehicle_of(request: &Value) -> Result<Vehicle, String> {
     Ok(vehicle)
 }
 
+fn lonlat_list(request: &Value, field: &str) -> Result<Option<Vec<[f64; 2]>>, String> {
+    let Some(value) = request.get(field) else {
+        return Ok(None);
+    };
+    let points: Vec<[f64; 2]> = serde_json::from_value(value.clone())
+        .map_err(|err| format!("{field}: must be an array of [lon, lat]: {err}"))?;
+    for (i, [lon, lat]) in points.iter().copied().enumerate() {
+        let on_earth = (-180.0..=180.0).contains(&lon) && (-90.0..=90.0).contains(&lat);
+        if !on_earth {
+            return Err(format!(
+                "{field}[{i}]: [{lon}, {lat}] is not a [lon, lat] on Earth"
+            ));
+        }
+    }
+    Ok(Some(points))
+}
+
+/// The sources and destinations of a `matrix` job (the sources again when no
+/// destinations are given).
+type LonLats = Vec<[f64; 2]>;
+
+fn matrix_points(request: &Value) -> Result<(LonLats, LonLats), String> {
+    let sources = lonlat_list(request, "sources")?
+        .ok_or_else(|| "the request needs a \"sources\" array".to_owned())?;
+    let destinations = lonlat_list(request, "destinations")?.unwrap_or_else(|| sources.clone());
+    Ok((sources, destinations))
+}
+
+fn snap_radius_of(request: &Value) -> Result<f64, String> {
+    match request.get("snap_radius_m") {
+        None | Some(Value::Null) => Ok(DEFAULT_SNAP_RADIUS_M),
+        Some(value) => match value.as_f64() {
+            Some(r) if r.is_finite() && r > 0.0 && r <= MAX_SNAP_RADIUS_M => Ok(r),
+            _ => Err(format!(
+                "snap_radius_m: {value} is not a distance in (0, {MAX_SNAP_RADIUS_M}]"
+            )),
+        },
+    }
+}
+
 fn traces_of(request: &Value) -> Result<&Vec<Value>, String> {
     request
         .get("traces")
@@ -134,6 +194,36 @@ impl JobExecutor for FleetExecutor {
                 }
                 Ok(pairs.len() as u64)
             }
+            "matrix" => {
+                if self.engine.is_none() {
+                    return Err("matrix jobs need a road graph; this process has none".into());
+                }
+                vehicle_of(request)?;
+                driver_of(request)?;
+                snap_radius_of(request)?;
+                let (sources, destinations) = matrix_points(request)?;
+                if sources.is_empty() || sources.len() > MAX_MATRIX_SOURCES {
+                    return Err(format!(
+                        "\"sources\" must hold 1 to {MAX_MATRIX_SOURCES} coordinates, not {}",
+                        sources.len()
+                    ));
+                }
+                if destinations.is_empty() || destinations.len() > MAX_MATRIX_DESTINATIONS {
+                    return Err(format!(
+                        "\"destinations\" must hold 1 to {MAX_MATRIX_DESTINATIONS} coordinates, not {}",
+                        destinations.len()
+                    ));
+                }
+                let cells = sources.len() * destinations.len();
+                if cells > MAX_MATRIX_JOB_CELLS {
+                    return Err(format!(
+                        "{}×{} = {cells} cells, at most {MAX_MATRIX_JOB_CELLS} are allowed",
+                        sources.len(),
+                        destinations.len()
+                    ));
+                }
+                Ok(sources.len() as u64)
+            }
             other => Err(format!(
                 "unknown job kind {other:?}; this build runs: {}",
                 KINDS.join(", ")
@@ -145,6 +235,7 @@ impl JobExecutor for FleetExecutor {
         match kind {
             "cycles" => self.cycle_item(request, index),
             "routes" => self.route_item(request, index),
+            "matrix" => self.matrix_item(request, index),
             other => Err(format!("unknown job kind {other:?}")),
         }
     }
@@ -182,6 +273,42 @@ impl FleetExecutor {
             "arrival_soc": best.arrival_soc,
             "fuel": best.fuel,
             "savings_vs_fastest": best.savings_vs_fastest,
+        }))
+    }
+
+    fn matrix_item(&self, request: &Value, index: u64) -> Result<Value, String> {
+        let engine = self
+            .engine
+            .as_ref()
+            .ok_or("matrix jobs need a road graph; this process has none")?;
+        let (sources, destinations) = matrix_points(request)?;
+        let source = *sources
+            .get(usize::try_from(index).map_err(|_| format!("index {index} out of range"))?)
+            .ok_or_else(|| format!("sources[{index}] does not exist"))?;
+        let row_request = MatrixRequest {
+            sources: vec![source],
+            destinations,
+            vehicle: vehicle_of(request)?,
+            driver: driver_of(request)?,
+            snap_radius_m: snap_radius_of(request)?,
+        };
+        let mut row = engine
+            .matrix(&row_request)
+            .map_err(|err| format!("sources[{index}]: {err}"))?;
+        let snapped = row
+            .sources
+            .first()
+            .ok_or_else(|| format!("sources[{index}]: not snapped"))?;
+        let first = |rows: &mut Vec<Vec<Option<f64>>>| rows.drain(..).next().unwrap_or_default();
+        Ok(json!({
+            "source": {
+                "input": snapped.input_lonlat,
+                "location": snapped.location_lonlat,
+                "distance_m": snapped.distance_m,
+            },
+            "durations_s": first(&mut row.durations_s),
+            "distances_m": first(&mut row.distances_m),
+            "energies_wh": first(&mut row.energies_wh),
         }))
     }
 
