@@ -537,6 +537,75 @@ paths:
                 $ref: '#/components/schemas/ErrorBody'
       security:
       - bearer: []
+  /v1/drivers/{id}/calibrate:
+    post:
+      tags:
+      - fleet
+      summary: |-
+        Fits the driver's A_latmax, ΔC_max, acceleration and deceleration peaks, jerk and
+        easement time to a recorded drive; stores the result as the next version when the
+        request names the current one.
+      operationId: calibrate_driver
+      parameters:
+      - name: id
+        in: path
+        description: Stored driver id
+        required: true
+        schema:
+          type: string
+      - name: If-Match
+        in: header
+        description: 'Store the fit as the version after this ETag; absent: only answer it'
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CalibrateBody'
+        required: true
+      responses:
+        '200':
+          description: '`fit` (parameters and the data behind them), `driver` (the fitted document) and `stored` (the new profile, or null)'
+          content:
+            application/json:
+              schema:
+                type: object
+        '400':
+          description: A malformed recording, or one without the speed changes and corners the fit needs (the error says which)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such driver for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '412':
+          description: The driver changed since that version (VersionConflict)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
   /v1/jobs:
     get:
       tags:
@@ -1071,6 +1140,47 @@ paths:
       - bearer: []
 components:
   schemas:
+    CalibrateBody:
+      type: object
+      description: A recorded drive, one value per sample in each array.
+      required:
+      - time_s
+      - speed_mps
+      properties:
+        lat_accel_mps2:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Lateral acceleration (either sign); or give `yaw_rate_radps`.
+        speed_mps:
+          type: array
+          items:
+            type: number
+            format: double
+        time_s:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Sample times, increasing.
+        version:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'The version to store the fit on (instead of `If-Match`); absent: do not store.'
+        yaw_rate_radps:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: 'Yaw rate, when no lateral acceleration was recorded: a_lat = v·ω.'
+      additionalProperties: false
     CheckResult:
       type: object
       required:

@@ -597,3 +597,178 @@ async fn a_matrix_job_gives_every_row_with_its_index(db: &TestDb) {
         );
     }
 }
+
+/// A drive of `driver` over corners from 15 m to 250 m radius and three stops, sampled at
+/// 10 Hz: time, speed and lateral acceleration as a logger would record them.
+fn recorded_drive(driver: &ecoroute::synth::Driver) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    use ecoroute::synth::{Corner, Road, RoadSegment, plan};
+    let corner = |at_m: f64, radius_m: f64, angle_deg: f64| Corner {
+        at_m,
+        radius_m,
+        angle_deg,
+        speed_mps: None,
+    };
+    let segment = |length_m: f64, speed_limit_mps: f64| RoadSegment {
+        length_m,
+        speed_limit_mps,
+        grade: 0.0,
+    };
+    let road = Road {
+        segments: vec![
+            segment(3000.0, 30.0),
+            segment(1500.0, 16.0),
+            segment(3500.0, 30.0),
+        ],
+        corners: vec![
+            corner(600.0, 250.0, 60.0),
+            corner(1500.0, 15.0, 90.0),
+            corner(2400.0, 60.0, 90.0),
+            corner(3700.0, 30.0, 90.0),
+            corner(5200.0, 120.0, 75.0),
+            corner(6400.0, 40.0, 90.0),
+        ],
+        stops_at_m: vec![1900.0, 4100.0, 5800.0],
+        stop_dwell_s: 5.0,
+        start_speed_mps: 0.0,
+        end_speed_mps: 0.0,
+    };
+    let trace = plan(&road, driver)
+        .expect("the road plans")
+        .sample(0.1)
+        .trace;
+    (trace.time_s, trace.speed_mps, trace.lat_accel_mps2)
+}
+
+on_both_backends!(calibrate_fits_a_stored_driver_and_stores_it_only_at_a_version);
+async fn calibrate_fits_a_stored_driver_and_stores_it_only_at_a_version(db: &TestDb) {
+    let app = app(db, open());
+    let key = db.store.create_key("fleet").await.expect("key").key;
+    let other = db.store.create_key("rival").await.expect("key").key;
+    let typical = ecoroute::synth::drivers::get("typical").expect("preset");
+    let body = json!({"name": "night shift", "document": typical});
+    let (status, _, created) = call(
+        &app,
+        Method::POST,
+        "/v1/drivers",
+        Some(&key),
+        &[],
+        Some(body),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED, "{created}");
+    let id = created["id"].as_str().expect("id").to_owned();
+    let uri = format!("/v1/drivers/{id}/calibrate");
+
+    // The drive of someone unlike the stored profile.
+    let known = ecoroute::synth::Driver {
+        a_lat_max_mps2: 3.6,
+        delta_c_max_per_km: 3.0,
+        accel_peak_mps2: 1.8,
+        decel_peak_mps2: 2.4,
+        jerk_mps3: 1.2,
+        easement_time_s: 1.8,
+        corner_model: Default::default(),
+    };
+    let (time_s, speed_mps, lat) = recorded_drive(&known);
+    let recording = json!({"time_s": time_s, "speed_mps": speed_mps, "lat_accel_mps2": lat});
+
+    // No version named: the fit is answered, nothing is stored.
+    let (status, headers, answer) = call(
+        &app,
+        Method::POST,
+        &uri,
+        Some(&key),
+        &[],
+        Some(recording.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    assert!(answer["stored"].is_null(), "{answer}");
+    assert!(headers.get(header::ETAG).is_none());
+    let want = serde_json::to_value(&known).expect("json");
+    for field in [
+        "a_lat_max_mps2",
+        "delta_c_max_per_km",
+        "accel_peak_mps2",
+        "decel_peak_mps2",
+        "jerk_mps3",
+        "easement_time_s",
+    ] {
+        let (got, want) = (
+            answer["driver"][field].as_f64().expect("fitted"),
+            want[field].as_f64().expect("known"),
+        );
+        assert!(
+            (got - want).abs() <= 0.10 * want,
+            "{field}: fitted {got}, driven with {want}: {answer}"
+        );
+    }
+    let (_, _, unchanged) = call(
+        &app,
+        Method::GET,
+        &format!("/v1/drivers/{id}"),
+        Some(&key),
+        &[],
+        None,
+    )
+    .await;
+    assert_eq!(unchanged["document"], json!(typical), "{unchanged}");
+
+    // Yaw rate instead of lateral acceleration gives the same fit.
+    let yaw: Vec<f64> = lat
+        .iter()
+        .zip(&speed_mps)
+        .map(|(a, v)| if *v > 0.0 { a / v } else { 0.0 })
+        .collect();
+    let by_yaw = json!({"time_s": time_s, "speed_mps": speed_mps, "yaw_rate_radps": yaw});
+    let (status, _, yaw_answer) =
+        call(&app, Method::POST, &uri, Some(&key), &[], Some(by_yaw)).await;
+    assert_eq!(status, StatusCode::OK, "{yaw_answer}");
+    let (a, b) = (
+        yaw_answer["driver"]["a_lat_max_mps2"]
+            .as_f64()
+            .unwrap_or(0.0),
+        answer["driver"]["a_lat_max_mps2"].as_f64().unwrap_or(1.0),
+    );
+    assert!((a - b).abs() < 1e-6 * b, "{yaw_answer}");
+
+    // At the current version it is stored as the next one; at a stale one, refused.
+    let if_match = [(header::IF_MATCH, "\"1\"")];
+    let (status, headers, stored) = call(
+        &app,
+        Method::POST,
+        &uri,
+        Some(&key),
+        &if_match,
+        Some(recording.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{stored}");
+    assert_eq!(stored["stored"]["version"], json!(2), "{stored}");
+    assert_eq!(stored["stored"]["document"], stored["driver"], "{stored}");
+    assert_eq!(
+        headers.get(header::ETAG).and_then(|v| v.to_str().ok()),
+        Some("\"2\"")
+    );
+    let (status, _, stale) = call(
+        &app,
+        Method::POST,
+        &uri,
+        Some(&key),
+        &if_match,
+        Some(recording.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::PRECONDITION_FAILED, "{stale}");
+
+    // Another tenant cannot learn the driver exists; a drive without corners is refused.
+    let (status, _, _) = call(&app, Method::POST, &uri, Some(&other), &[], Some(recording)).await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    let flat = json!({
+        "time_s": (0..100).map(f64::from).collect::<Vec<_>>(),
+        "speed_mps": vec![10.0; 100],
+        "lat_accel_mps2": vec![0.0; 100],
+    });
+    let (status, _, refused) = call(&app, Method::POST, &uri, Some(&key), &[], Some(flat)).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{refused}");
+}

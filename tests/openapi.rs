@@ -43,6 +43,7 @@ fn document_lists_the_fleet_endpoints_with_the_bearer_scheme() {
         ("/v1/drivers", "post"),
         ("/v1/drivers/{id}", "put"),
         ("/v1/drivers/{id}", "delete"),
+        ("/v1/drivers/{id}/calibrate", "post"),
         ("/v1/jobs", "post"),
         ("/v1/jobs", "get"),
         ("/v1/jobs/{id}", "get"),

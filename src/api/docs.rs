@@ -39,6 +39,7 @@ use super::{error, fleet, native, ops, osrm};
         fleet::profiles::create_driver,
         fleet::profiles::update_driver,
         fleet::profiles::delete_driver,
+        fleet::calibrate::calibrate_driver,
         fleet::jobs::submit,
         fleet::jobs::list,
         fleet::jobs::status,
@@ -52,6 +53,7 @@ use super::{error, fleet, native, ops, osrm};
         native::features::FeatureKind,
         fleet::profiles::ProfileBody,
         fleet::profiles::StoredProfile,
+        fleet::calibrate::CalibrateBody,
     )),
     modifiers(&BearerAuth),
     tags(

@@ -6,6 +6,7 @@
 //! [`SynthTrace`] (a `powertrain::DriveTrace` plus distance, curvature and longitudinal
 //! acceleration per sample) or stepped straight into a [`StepSink`] for fast scoring.
 
+pub mod calibrate;
 pub mod driver;
 pub mod drivers;
 pub mod plan;
@@ -15,6 +16,7 @@ pub mod score;
 
 use thiserror::Error;
 
+pub use calibrate::{DriverFit, calibrate_driver};
 pub use driver::{CornerModel, Driver};
 pub use plan::{CornerPlan, Piece, SpeedPlan, State, corner_span_m, plan};
 pub use road::{Corner, Road, RoadSegment, Scenario};
@@ -30,6 +32,10 @@ pub enum SynthError {
         field: &'static str,
         problem: String,
     },
+    #[error("recording: {field}: {problem}")]
+    InvalidRecording { field: String, problem: String },
+    #[error("recording: not enough to fit a driver: {problem}")]
+    NotEnoughData { problem: String },
     #[error("scenario: {problem}")]
     InvalidScenario { problem: String },
     #[error("the speed plan did not settle (a bug: please report the road)")]

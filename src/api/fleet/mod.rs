@@ -12,6 +12,7 @@
 //! tenant's profile or job answers 404, exactly like an id that never existed.
 
 mod auth;
+pub(crate) mod calibrate;
 pub(crate) mod jobs;
 pub(crate) mod profiles;
 
@@ -87,6 +88,10 @@ impl Fleet {
             .route(
                 "/v1/drivers/{id}",
                 put(profiles::update_driver).delete(profiles::delete_driver),
+            )
+            .route(
+                "/v1/drivers/{id}/calibrate",
+                post(calibrate::calibrate_driver),
             )
             .route("/v1/jobs", post(jobs::submit).get(jobs::list))
             .route("/v1/jobs/{id}", get(jobs::status))

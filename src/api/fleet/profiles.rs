@@ -74,7 +74,7 @@ pub struct StoredProfile {
     pub updated_ms: i64,
 }
 
-fn shown(profile: Profile) -> StoredProfile {
+pub(super) fn shown(profile: Profile) -> StoredProfile {
     StoredProfile {
         id: profile.id,
         name: profile.name,
@@ -128,7 +128,7 @@ fn etag(version: i64) -> HeaderValue {
 }
 
 /// The version an `If-Match` header names: `None` without one (or for `*`).
-fn if_match(headers: &HeaderMap) -> Result<Option<i64>, ApiError> {
+pub(super) fn if_match(headers: &HeaderMap) -> Result<Option<i64>, ApiError> {
     let Some(value) = headers.get(header::IF_MATCH) else {
         return Ok(None);
     };
@@ -144,7 +144,7 @@ fn if_match(headers: &HeaderMap) -> Result<Option<i64>, ApiError> {
     })
 }
 
-fn answer(status: StatusCode, kind: ProfileKind, profile: Profile) -> Response {
+pub(super) fn answer(status: StatusCode, kind: ProfileKind, profile: Profile) -> Response {
     let version = profile.version;
     let location = format!("/v1/{}s/{}", kind.noun(), profile.id);
     let mut response = (status, Json(shown(profile))).into_response();
