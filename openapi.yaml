@@ -353,6 +353,44 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ProfileList'
+    post:
+      tags:
+      - fleet
+      summary: Stores a new driver profile of the caller's tenant.
+      operationId: create_driver
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ProfileBody'
+        required: true
+      responses:
+        '201':
+          description: 'The stored profile (ETag: its version; Location: its URL)'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StoredProfile'
+        '400':
+          description: Malformed body or an invalid document (the error names the field)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
   /v1/drivers/{id}:
     get:
       tags:
@@ -379,6 +417,367 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorBody'
+    put:
+      tags:
+      - fleet
+      summary: Replaces a stored driver profile, if it is still at the version named.
+      operationId: update_driver
+      parameters:
+      - name: id
+        in: path
+        description: Stored profile id
+        required: true
+        schema:
+          type: string
+      - name: If-Match
+        in: header
+        description: The ETag (quoted version) this update is based on; or `version` in the body
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ProfileBody'
+        required: true
+      responses:
+        '200':
+          description: 'The updated profile (ETag: its new version)'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StoredProfile'
+        '400':
+          description: Malformed body or an invalid document
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such profile for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '412':
+          description: Someone else changed it first (VersionConflict)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '428':
+          description: Neither If-Match nor a version was given
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
+    delete:
+      tags:
+      - fleet
+      summary: Deletes a stored driver profile (at the version named by `If-Match`, if any).
+      operationId: delete_driver
+      parameters:
+      - name: id
+        in: path
+        description: Stored profile id
+        required: true
+        schema:
+          type: string
+      - name: If-Match
+        in: header
+        description: Delete only at this ETag (quoted version)
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      responses:
+        '204':
+          description: Deleted
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such profile for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '412':
+          description: It has changed since that version (VersionConflict)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
+  /v1/drivers/{id}/calibrate:
+    post:
+      tags:
+      - fleet
+      summary: |-
+        Fits the driver's A_latmax, ΔC_max, acceleration and deceleration peaks, jerk and
+        easement time to a recorded drive; stores the result as the next version when the
+        request names the current one.
+      operationId: calibrate_driver
+      parameters:
+      - name: id
+        in: path
+        description: Stored driver id
+        required: true
+        schema:
+          type: string
+      - name: If-Match
+        in: header
+        description: 'Store the fit as the version after this ETag; absent: only answer it'
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CalibrateBody'
+        required: true
+      responses:
+        '200':
+          description: '`fit` (parameters and the data behind them), `driver` (the fitted document) and `stored` (the new profile, or null)'
+          content:
+            application/json:
+              schema:
+                type: object
+        '400':
+          description: A malformed recording, or one without the speed changes and corners the fit needs (the error says which)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such driver for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '412':
+          description: The driver changed since that version (VersionConflict)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
+  /v1/jobs:
+    get:
+      tags:
+      - fleet
+      summary: The tenant's newest jobs.
+      operationId: list
+      responses:
+        '200':
+          description: '`jobs`: the newest 100 jobs, newest first'
+          content:
+            application/json:
+              schema:
+                type: object
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
+    post:
+      tags:
+      - fleet
+      summary: Queues a batch job; workers in any replica run it.
+      description: |-
+        Kinds: `routes` (`pairs` of `origin`/`destination`), `matrix` (`sources`,
+        `destinations`; one result per source row), `cycles` (`traces`). `vehicle` and
+        `driver` take a preset name, a stored profile id or an inline document;
+        `callback_url` is POSTed the finished job's status.
+      operationId: submit
+      requestBody:
+        description: '`kind` and that kind''s fields'
+        content:
+          application/json:
+            schema:
+              type: object
+            example:
+              kind: routes
+              pairs:
+              - destination:
+                - 14.495
+                - 35.905
+                origin:
+                - 14.5035
+                - 35.8989
+              vehicle: volt-2013
+        required: true
+      responses:
+        '202':
+          description: 'Queued: the job (`id`, `status`, `progress`, ...); Location: its URL'
+          content:
+            application/json:
+              schema:
+                type: object
+        '400':
+          description: Unknown kind, malformed or over-size request
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: Unknown vehicle or driver
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
+  /v1/jobs/{id}:
+    get:
+      tags:
+      - fleet
+      summary: A job's status (`queued`, `running`, `done`, `failed`) and progress.
+      operationId: status
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: '`id`, `kind`, `status`, `progress` {done, total, fraction}, `error`, `attempts`, `callback`, times, `results` URL'
+          content:
+            application/json:
+              schema:
+                type: object
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such job for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
+  /v1/jobs/{id}/results:
+    get:
+      tags:
+      - fleet
+      summary: |-
+        A page of a job's results in index order, each with the `index` of its item and its
+        `result` or `error`; `next` links to the following page while more remain.
+      operationId: results
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      - name: after
+        in: query
+        description: Results with an index above this one (the `next` link sets it).
+        required: false
+        schema:
+          type: integer
+          format: int64
+          minimum: 0
+      - name: limit
+        in: query
+        required: false
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      responses:
+        '200':
+          description: '`id`, `status`, `results` [{index, result | error}], `next`'
+          content:
+            application/json:
+              schema:
+                type: object
+        '400':
+          description: Bad `after` or `limit`
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such job for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
   /v1/map/features:
     get:
       tags:
@@ -555,6 +954,44 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ProfileList'
+    post:
+      tags:
+      - fleet
+      summary: Stores a new vehicle profile of the caller's tenant.
+      operationId: create_vehicle
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ProfileBody'
+        required: true
+      responses:
+        '201':
+          description: 'The stored profile (ETag: its version; Location: its URL)'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StoredProfile'
+        '400':
+          description: Malformed body or an invalid document (the error names the field)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
   /v1/vehicles/{id}:
     get:
       tags:
@@ -581,8 +1018,169 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorBody'
+    put:
+      tags:
+      - fleet
+      summary: Replaces a stored vehicle profile, if it is still at the version named.
+      operationId: update_vehicle
+      parameters:
+      - name: id
+        in: path
+        description: Stored profile id
+        required: true
+        schema:
+          type: string
+      - name: If-Match
+        in: header
+        description: The ETag (quoted version) this update is based on; or `version` in the body
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ProfileBody'
+        required: true
+      responses:
+        '200':
+          description: 'The updated profile (ETag: its new version)'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StoredProfile'
+        '400':
+          description: Malformed body or an invalid document
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such profile for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '412':
+          description: Someone else changed it first (VersionConflict)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '428':
+          description: Neither If-Match nor a version was given
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
+    delete:
+      tags:
+      - fleet
+      summary: Deletes a stored vehicle profile (at the version named by `If-Match`, if any).
+      operationId: delete_vehicle
+      parameters:
+      - name: id
+        in: path
+        description: Stored profile id
+        required: true
+        schema:
+          type: string
+      - name: If-Match
+        in: header
+        description: Delete only at this ETag (quoted version)
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      responses:
+        '204':
+          description: Deleted
+        '401':
+          description: No or unknown API key
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '404':
+          description: No such profile for this tenant
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '412':
+          description: It has changed since that version (VersionConflict)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+        '429':
+          description: Over the key's rate limit (see Retry-After)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorBody'
+      security:
+      - bearer: []
 components:
   schemas:
+    CalibrateBody:
+      type: object
+      description: A recorded drive, one value per sample in each array.
+      required:
+      - time_s
+      - speed_mps
+      properties:
+        lat_accel_mps2:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: Lateral acceleration (either sign); or give `yaw_rate_radps`.
+        speed_mps:
+          type: array
+          items:
+            type: number
+            format: double
+        time_s:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Sample times, increasing.
+        version:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'The version to store the fit on (instead of `If-Match`); absent: do not store.'
+        yaw_rate_radps:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: 'Yaw rate, when no lateral acceleration was recorded: a_lat = v·ω.'
+      additionalProperties: false
     CheckResult:
       type: object
       required:
@@ -1430,6 +2028,57 @@ components:
         type:
           type: string
           description: Always `Point`.
+    ProfileBody:
+      type: object
+      description: |-
+        What `POST` and `PUT` take: a name and the profile document (what `GET` answers
+        posts back as it is).
+      required:
+      - name
+      - document
+      properties:
+        created_ms:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: As a stored profile's answer carries them; ignored.
+        document:
+          type: object
+          description: A `powertrain::Vehicle` or `synth::Driver` document, validated like a preset.
+        id:
+          type:
+          - string
+          - 'null'
+          description: As `GET` returns it; accepted so that a GET answer posts back, then ignored.
+        name:
+          type: string
+        preset:
+          type:
+          - boolean
+          - 'null'
+          description: As `GET` returns it; ignored (what is stored is never a preset).
+        updated_ms:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        version:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'For `PUT`: the version this update is based on (instead of `If-Match`).'
+      additionalProperties: false
+      example:
+        document:
+          a_lat_max_mps2: 2.8
+          accel_peak_mps2: 1.6
+          decel_peak_mps2: 1.8
+          delta_c_max_per_km: 2.0
+          easement_time_s: 2.2
+          jerk_mps3: 0.9
+        name: night shift
     ProfileDocument:
       type: object
       description: |-
@@ -1772,6 +2421,35 @@ components:
         stop_probability:
           type: number
           format: double
+    StoredProfile:
+      type: object
+      description: A stored profile as the API shows it.
+      required:
+      - id
+      - name
+      - preset
+      - version
+      - document
+      - created_ms
+      - updated_ms
+      properties:
+        created_ms:
+          type: integer
+          format: int64
+        document:
+          type: object
+        id:
+          type: string
+        name:
+          type: string
+        preset:
+          type: boolean
+        updated_ms:
+          type: integer
+          format: int64
+        version:
+          type: integer
+          format: int64
     Waypoint:
       type: object
       description: Where an input coordinate landed on the road network.
@@ -1793,10 +2471,17 @@ components:
           items:
             type: number
             format: double
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: An API key from `ecoroute keys create --tenant NAME`
 tags:
 - name: native
   description: ecoroute's own JSON API
 - name: osrm
   description: OSRM-compatible endpoints
+- name: fleet
+  description: 'Stored profiles and batch jobs of a tenant (`Authorization: Bearer KEY`)'
 - name: ops
   description: Health, readiness and metrics

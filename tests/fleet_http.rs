@@ -2,7 +2,6 @@
 //! isolation, stored profiles with versions, jobs run by real workers, rate limits.
 
 #[macro_use]
-#[path = "db_common/mod.rs"]
 mod common;
 
 use std::sync::Arc;
@@ -14,31 +13,13 @@ use axum::http::{HeaderMap, Method, Request, StatusCode, header};
 use common::TestDb;
 use ecoroute::api::fleet::{Fleet, FleetConfig};
 use ecoroute::api::{AppState, Limits};
-use ecoroute::graph::RoadGraph;
 use ecoroute::jobs::executor::FleetExecutor;
 use ecoroute::jobs::{JobExecutor, JobRunner, RunnerConfig};
 use serde_json::{Value, json};
 use tower::ServiceExt;
 
-/// The fixture town, built once per test binary: the service needs a graph routing accepts.
-fn town_graph() -> Arc<RoadGraph> {
-    use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
-    static GRAPH: std::sync::OnceLock<Arc<RoadGraph>> = std::sync::OnceLock::new();
-    GRAPH
-        .get_or_init(|| {
-            let town = std::path::Path::new(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/fixtures/osm/town.osm"
-            ));
-            let (graph, _) =
-                build_from_file(town, &BuildOptions::default(), &mut NoProgress).expect("town");
-            Arc::new(graph)
-        })
-        .clone()
-}
-
 fn app(db: &TestDb, config: FleetConfig) -> Router {
-    let state = AppState::new(town_graph(), Limits::default(), "town").expect("town state");
+    let state = common::town_state();
     let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::without_graph());
     Fleet::new(db.store.clone(), config, executor).app(state)
 }
@@ -443,7 +424,8 @@ async fn a_routes_job_gives_every_pair_its_result_or_error(db: &TestDb) {
         })
         .expect("a routable pair in the town");
 
-    let state = AppState::new(Arc::clone(&graph), Limits::default(), "town").expect("town state");
+    let state = AppState::new(Arc::clone(&graph), Limits::default(), "town")
+        .expect("routing prepares on the town");
     let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::with_engine(engine));
     let app = Fleet::new(db.store.clone(), open(), Arc::clone(&executor)).app(state);
     let key = db.store.create_key("fleet").await.expect("key").key;
@@ -507,4 +489,286 @@ async fn a_routes_job_gives_every_pair_its_result_or_error(db: &TestDb) {
         "{page}"
     );
     assert!(results[1]["error"].is_string(), "{page}");
+}
+
+on_both_backends!(a_matrix_job_gives_every_row_with_its_index);
+async fn a_matrix_job_gives_every_row_with_its_index(db: &TestDb) {
+    use ecoroute::routing::{DEFAULT_SNAP_RADIUS_M, MatrixRequest, RouteEngine};
+    let graph = common::town_graph();
+    let engine = Arc::new(RouteEngine::new(Arc::clone(&graph)).expect("engine"));
+    let vehicle = ecoroute::powertrain::presets::get("volt-2013").expect("vehicle");
+    let driver = ecoroute::synth::drivers::get("typical").expect("driver");
+    let sources = vec![common::a(), common::n1(), common::b()];
+    let destinations = vec![common::b(), common::c()];
+    // The same matrix in one call, to compare each row with.
+    let direct = engine
+        .matrix(&MatrixRequest {
+            sources: sources.clone(),
+            destinations: destinations.clone(),
+            vehicle,
+            driver,
+            snap_radius_m: DEFAULT_SNAP_RADIUS_M,
+        })
+        .expect("the town's corners are routable");
+
+    let state = AppState::new(Arc::clone(&graph), Limits::default(), "town")
+        .expect("routing prepares on the town");
+    let executor: Arc<dyn JobExecutor> = Arc::new(FleetExecutor::with_engine(engine));
+    let app = Fleet::new(db.store.clone(), open(), Arc::clone(&executor)).app(state);
+    let key = db.store.create_key("fleet").await.expect("key").key;
+
+    // Over the size bound, or without sources: refused at submission.
+    let too_many: Vec<[f64; 2]> = vec![common::a(); 1001];
+    for bad in [
+        json!({"kind": "matrix", "sources": [common::a()], "destinations": too_many}),
+        json!({"kind": "matrix", "destinations": [common::a()]}),
+        json!({"kind": "matrix", "sources": [[200.0, 0.0]]}),
+    ] {
+        let (status, _, answer) =
+            call(&app, Method::POST, "/v1/jobs", Some(&key), &[], Some(bad)).await;
+        assert_eq!(status, StatusCode::BAD_REQUEST, "{answer}");
+    }
+
+    let mut job_sources: Vec<[f64; 2]> = sources.clone();
+    // A source far from any road: its row carries its error.
+    job_sources.insert(1, [0.0, 0.0]);
+    let body = json!({
+        "kind": "matrix",
+        "vehicle": "volt-2013",
+        "driver": "typical",
+        "sources": job_sources,
+        "destinations": destinations,
+    });
+    let (status, _, job) = call(&app, Method::POST, "/v1/jobs", Some(&key), &[], Some(body)).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    assert_eq!(job["progress"]["total"], json!(4), "{job}");
+    let id = job["id"].as_str().expect("id").to_owned();
+    let runner = JobRunner::new(
+        db.store.clone(),
+        executor,
+        RunnerConfig {
+            workers: 1,
+            poll_interval: Duration::from_millis(20),
+            ..RunnerConfig::default()
+        },
+    )
+    .spawn();
+    let start = std::time::Instant::now();
+    loop {
+        let uri = format!("/v1/jobs/{id}");
+        let (_, _, job) = call(&app, Method::GET, &uri, Some(&key), &[], None).await;
+        if job["status"] == json!("done") {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "job never finished: {job}"
+        );
+        tokio::time::sleep(Duration::from_millis(25)).await;
+    }
+    runner.stop().await;
+    // Two pages of two rows, to see the indices carried across pages.
+    let mut results = Vec::new();
+    let mut uri = format!("/v1/jobs/{id}/results?limit=2");
+    loop {
+        let (status, _, page) = call(&app, Method::GET, &uri, Some(&key), &[], None).await;
+        assert_eq!(status, StatusCode::OK, "{page}");
+        results.extend(page["results"].as_array().expect("results").iter().cloned());
+        match page["next"].as_str() {
+            Some(next) => uri = next.to_owned(),
+            None => break,
+        }
+    }
+    let indices: Vec<u64> = results
+        .iter()
+        .map(|r| r["index"].as_u64().expect("index"))
+        .collect();
+    assert_eq!(indices, vec![0, 1, 2, 3]);
+    assert!(results[1]["error"].is_string(), "{}", results[1]);
+    for (row, result) in [(0, &results[0]), (1, &results[2]), (2, &results[3])] {
+        let got = &result["result"];
+        assert_eq!(got["durations_s"], json!(direct.durations_s[row]), "{got}");
+        assert_eq!(got["distances_m"], json!(direct.distances_m[row]), "{got}");
+        assert_eq!(got["energies_wh"], json!(direct.energies_wh[row]), "{got}");
+        assert_eq!(
+            got["source"]["location"],
+            json!(direct.sources[row].location_lonlat),
+            "{got}"
+        );
+    }
+}
+
+/// A drive of `driver` over corners from 15 m to 250 m radius and three stops, sampled at
+/// 10 Hz: time, speed and lateral acceleration as a logger would record them.
+fn recorded_drive(driver: &ecoroute::synth::Driver) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    use ecoroute::synth::{Corner, Road, RoadSegment, plan};
+    let corner = |at_m: f64, radius_m: f64, angle_deg: f64| Corner {
+        at_m,
+        radius_m,
+        angle_deg,
+        speed_mps: None,
+    };
+    let segment = |length_m: f64, speed_limit_mps: f64| RoadSegment {
+        length_m,
+        speed_limit_mps,
+        grade: 0.0,
+    };
+    let road = Road {
+        segments: vec![
+            segment(3000.0, 30.0),
+            segment(1500.0, 16.0),
+            segment(3500.0, 30.0),
+        ],
+        corners: vec![
+            corner(600.0, 250.0, 60.0),
+            corner(1500.0, 15.0, 90.0),
+            corner(2400.0, 60.0, 90.0),
+            corner(3700.0, 30.0, 90.0),
+            corner(5200.0, 120.0, 75.0),
+            corner(6400.0, 40.0, 90.0),
+        ],
+        stops_at_m: vec![1900.0, 4100.0, 5800.0],
+        stop_dwell_s: 5.0,
+        start_speed_mps: 0.0,
+        end_speed_mps: 0.0,
+    };
+    let trace = plan(&road, driver)
+        .expect("the road plans")
+        .sample(0.1)
+        .trace;
+    (trace.time_s, trace.speed_mps, trace.lat_accel_mps2)
+}
+
+on_both_backends!(calibrate_fits_a_stored_driver_and_stores_it_only_at_a_version);
+async fn calibrate_fits_a_stored_driver_and_stores_it_only_at_a_version(db: &TestDb) {
+    let app = app(db, open());
+    let key = db.store.create_key("fleet").await.expect("key").key;
+    let other = db.store.create_key("rival").await.expect("key").key;
+    let typical = ecoroute::synth::drivers::get("typical").expect("preset");
+    let body = json!({"name": "night shift", "document": typical});
+    let (status, _, created) = call(
+        &app,
+        Method::POST,
+        "/v1/drivers",
+        Some(&key),
+        &[],
+        Some(body),
+    )
+    .await;
+    assert_eq!(status, StatusCode::CREATED, "{created}");
+    let id = created["id"].as_str().expect("id").to_owned();
+    let uri = format!("/v1/drivers/{id}/calibrate");
+
+    // The drive of someone unlike the stored profile.
+    let known = ecoroute::synth::Driver {
+        a_lat_max_mps2: 3.6,
+        delta_c_max_per_km: 3.0,
+        accel_peak_mps2: 1.8,
+        decel_peak_mps2: 2.4,
+        jerk_mps3: 1.2,
+        easement_time_s: 1.8,
+        corner_model: Default::default(),
+    };
+    let (time_s, speed_mps, lat) = recorded_drive(&known);
+    let recording = json!({"time_s": time_s, "speed_mps": speed_mps, "lat_accel_mps2": lat});
+
+    // No version named: the fit is answered, nothing is stored.
+    let (status, headers, answer) = call(
+        &app,
+        Method::POST,
+        &uri,
+        Some(&key),
+        &[],
+        Some(recording.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    assert!(answer["stored"].is_null(), "{answer}");
+    assert!(headers.get(header::ETAG).is_none());
+    let want = serde_json::to_value(&known).expect("json");
+    for field in [
+        "a_lat_max_mps2",
+        "delta_c_max_per_km",
+        "accel_peak_mps2",
+        "decel_peak_mps2",
+        "jerk_mps3",
+        "easement_time_s",
+    ] {
+        let (got, want) = (
+            answer["driver"][field].as_f64().expect("fitted"),
+            want[field].as_f64().expect("known"),
+        );
+        assert!(
+            (got - want).abs() <= 0.10 * want,
+            "{field}: fitted {got}, driven with {want}: {answer}"
+        );
+    }
+    let (_, _, unchanged) = call(
+        &app,
+        Method::GET,
+        &format!("/v1/drivers/{id}"),
+        Some(&key),
+        &[],
+        None,
+    )
+    .await;
+    assert_eq!(unchanged["document"], json!(typical), "{unchanged}");
+
+    // Yaw rate instead of lateral acceleration gives the same fit.
+    let yaw: Vec<f64> = lat
+        .iter()
+        .zip(&speed_mps)
+        .map(|(a, v)| if *v > 0.0 { a / v } else { 0.0 })
+        .collect();
+    let by_yaw = json!({"time_s": time_s, "speed_mps": speed_mps, "yaw_rate_radps": yaw});
+    let (status, _, yaw_answer) =
+        call(&app, Method::POST, &uri, Some(&key), &[], Some(by_yaw)).await;
+    assert_eq!(status, StatusCode::OK, "{yaw_answer}");
+    let (a, b) = (
+        yaw_answer["driver"]["a_lat_max_mps2"]
+            .as_f64()
+            .unwrap_or(0.0),
+        answer["driver"]["a_lat_max_mps2"].as_f64().unwrap_or(1.0),
+    );
+    assert!((a - b).abs() < 1e-6 * b, "{yaw_answer}");
+
+    // At the current version it is stored as the next one; at a stale one, refused.
+    let if_match = [(header::IF_MATCH, "\"1\"")];
+    let (status, headers, stored) = call(
+        &app,
+        Method::POST,
+        &uri,
+        Some(&key),
+        &if_match,
+        Some(recording.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{stored}");
+    assert_eq!(stored["stored"]["version"], json!(2), "{stored}");
+    assert_eq!(stored["stored"]["document"], stored["driver"], "{stored}");
+    assert_eq!(
+        headers.get(header::ETAG).and_then(|v| v.to_str().ok()),
+        Some("\"2\"")
+    );
+    let (status, _, stale) = call(
+        &app,
+        Method::POST,
+        &uri,
+        Some(&key),
+        &if_match,
+        Some(recording.clone()),
+    )
+    .await;
+    assert_eq!(status, StatusCode::PRECONDITION_FAILED, "{stale}");
+
+    // Another tenant cannot learn the driver exists; a drive without corners is refused.
+    let (status, _, _) = call(&app, Method::POST, &uri, Some(&other), &[], Some(recording)).await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    let flat = json!({
+        "time_s": (0..100).map(f64::from).collect::<Vec<_>>(),
+        "speed_mps": vec![10.0; 100],
+        "lat_accel_mps2": vec![0.0; 100],
+    });
+    let (status, _, refused) = call(&app, Method::POST, &uri, Some(&key), &[], Some(flat)).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{refused}");
 }

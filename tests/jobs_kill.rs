@@ -2,7 +2,6 @@
 //! job over when the lease runs out and every item ends with exactly one result.
 
 #[macro_use]
-#[path = "db_common/mod.rs"]
 mod common;
 
 use std::io::{BufRead, BufReader, Read, Write};

@@ -1,7 +1,6 @@
 //! The store and the job runner against SQLite and PostgreSQL (see `common`).
 
 #[macro_use]
-#[path = "db_common/mod.rs"]
 mod common;
 
 use std::collections::HashSet;
