@@ -23,9 +23,24 @@ pub struct Args {
     /// Folder of SRTM tiles (1 or 3 arc-second, `.hgt` or `.hgt.zip`) for heights and grades
     #[arg(long)]
     pub srtm: Option<PathBuf>,
+    /// GeoJSON FeatureCollection of Point features: charging stations to store in the
+    /// graph besides the extract's `amenity=charging_station` (see docs/ev.md)
+    #[arg(long = "charging-stations", value_name = "FILE")]
+    pub charging_stations: Option<PathBuf>,
     /// Print the summary as JSON on stdout
     #[arg(long)]
     pub json: bool,
+}
+
+/// Reads a stations file and snaps its stations onto `graph`; the error names the file
+/// and the feature.
+pub fn add_station_file(
+    graph: &mut crate::graph::RoadGraph,
+    path: &std::path::Path,
+) -> anyhow::Result<crate::graph::stations::StationSummary> {
+    let stations = crate::graph::stations::read_geojson(path)?;
+    let summary = graph.add_charging_stations(&stations);
+    Ok(summary)
 }
 
 /// Progress bars on stderr, one per phase.
@@ -60,7 +75,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let options = BuildOptions {
         srtm_dir: args.srtm.clone(),
     };
-    let (graph, summary) = if std::io::stderr().is_terminal() {
+    let (mut graph, mut summary) = if std::io::stderr().is_terminal() {
         build_from_file(&args.extract, &options, &mut Bars { bar: None })
     } else {
         build_from_file(
@@ -70,6 +85,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
     }
     .with_context(|| format!("building a graph from {}", args.extract.display()))?;
+    if let Some(path) = &args.charging_stations {
+        let added = add_station_file(&mut graph, path)?;
+        let s = &mut summary.charging_stations;
+        s.found += added.found;
+        s.kept += added.kept;
+        s.off_road += added.off_road;
+        s.with_power += added.with_power;
+    }
     let meta = GraphMeta {
         source_sha256: file_sha256(&args.extract)
             .with_context(|| format!("checksumming {}", args.extract.display()))?,
@@ -111,6 +134,15 @@ fn print_summary(s: &BuildSummary, seconds: f64, peak_kib: Option<u64>, output: 
         c.from_100_to_200_m,
         c.from_200_to_500_m,
         c.from_500_m
+    );
+    let cs = &s.charging_stations;
+    println!(
+        "charging stations {}: {} on the roads ({} with a tagged power), {} farther than {} m from a road",
+        cs.found,
+        cs.kept,
+        cs.with_power,
+        cs.off_road,
+        crate::graph::stations::MAX_STATION_SNAP_M
     );
     let t = &s.stops;
     println!(

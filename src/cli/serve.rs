@@ -50,6 +50,14 @@ pub struct Args {
     #[arg(long, env = "ECOROUTE_TILE_ATTRIBUTION", requires = "tile_url",
           default_value = crate::api::map::DEFAULT_TILE_ATTRIBUTION)]
     pub tile_attribution: String,
+    /// GeoJSON FeatureCollection of Point features: charging stations added at start to
+    /// the graph's own (snapped to its roads; see docs/ev.md).
+    #[arg(
+        long = "charging-stations",
+        env = "ECOROUTE_CHARGING_STATIONS",
+        value_name = "FILE"
+    )]
+    pub charging_stations: Option<PathBuf>,
     /// Address to listen on. Port 0 picks a free port (printed in the log).
     #[arg(long, env = "ECOROUTE_BIND", default_value = "127.0.0.1:8080")]
     pub bind: SocketAddr,
@@ -244,7 +252,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .build()
         .context("cannot start the async runtime")?;
     let started = Instant::now();
-    let (graph, source) = load_graph(&args)?;
+    let (mut graph, source) = load_graph(&args)?;
+    if let Some(path) = &args.charging_stations {
+        let added = super::build::add_station_file(&mut graph, path)?;
+        tracing::info!(
+            file = %path.display(),
+            found = added.found,
+            kept = added.kept,
+            off_road = added.off_road,
+            "charging stations added"
+        );
+    }
     tracing::info!(
         source = %source,
         nodes = graph.num_nodes(),

@@ -213,6 +213,8 @@ pub struct BuildSummary {
     /// value's turn (left, right, ...) does not single out the ones meant.
     pub restrictions_ambiguous: u64,
     pub barriers_on_roads: u64,
+    /// `amenity=charging_station` nodes and ways, and how many were snapped to a road.
+    pub charging_stations: super::stations::StationSummary,
     pub dropped: Dropped,
     pub read: ReadStats,
     pub has_elevation: bool,
@@ -408,6 +410,7 @@ fn build_inner(
         read: data.stats,
         ..BuildSummary::default()
     };
+    let (station_inputs, stations_unplaced) = super::stations::from_osm(&data);
     let n_osm = data.node_ids.len();
     if n_osm >= u32::MAX as usize {
         return Err(BuildError::TooLarge(n_osm));
@@ -916,6 +919,12 @@ fn build_inner(
     progress.advance(1);
     progress.finish();
     timer_in.lap(Phase::Order);
+
+    // --- Charging stations, snapped to the finished roads ------------------------------
+    let mut stations = g.add_charging_stations(&station_inputs);
+    stations.found += stations_unplaced;
+    stations.off_road += stations_unplaced;
+    summary.charging_stations = stations;
 
     summary.nodes = n_nodes as u64;
     summary.edges = n_edges as u64;

@@ -9,9 +9,10 @@
 //! flags        u32      bit 0: has elevation
 //! source       32 bytes sha256 of the OSM extract the graph was built from
 //! options_len  u32      then options_len bytes of build options as JSON
-//! counts      12 × u64  nodes, edges, shape points, curves, restrictions, then the
+//! counts      13 × u64  nodes, edges, shape points, curves, restrictions, then the
 //!                       lengths of edge_label, labels, label_lang_start, label_langs,
-//!                       exits, string_start, string_bytes (names, see `names`)
+//!                       exits, string_start, string_bytes (names, see `names`), and
+//!                       the number of charging stations (see `stations`)
 //! header_crc   u32      CRC-32 (IEEE) of every byte before it
 //! sections     u32      number of sections, then per section:
 //!                         id u32, byte length u64, the bytes (one flat array)
@@ -34,7 +35,8 @@ use super::{EdgeCurve, RestrictionKind, RoadClass, RoadGraph, Side, StopControl,
 pub const MAGIC: &[u8; 8] = b"ECOGRAPH";
 /// 2: adds the nested-dissection rank of every edge (section `EdgeRank`).
 /// 3: adds road names and signs (sections `EdgeLabel` to `StringBytes`).
-pub const FORMAT_VERSION: u32 = 3;
+/// 4: adds charging stations (section `ChargingStations`).
+pub const FORMAT_VERSION: u32 = 4;
 const FLAG_ELEVATION: u32 = 1;
 
 #[derive(Debug, thiserror::Error)]
@@ -131,9 +133,10 @@ enum Section {
     Exits,
     StringStart,
     StringBytes,
+    ChargingStations,
 }
 
-const SECTIONS: [Section; 29] = [
+const SECTIONS: [Section; 30] = [
     Section::NodeLonLat,
     Section::NodeOsmId,
     Section::FirstOut,
@@ -163,9 +166,13 @@ const SECTIONS: [Section; 29] = [
     Section::Exits,
     Section::StringStart,
     Section::StringBytes,
+    Section::ChargingStations,
 ];
 
-const COUNTS: usize = 12;
+const COUNTS: usize = 13;
+/// id, name, operator, sockets (u32 each), lon/lat, road lon/lat (f64 each), edge u32,
+/// offset f32, power f32, capacity u32.
+const STATION_BYTES: usize = 64;
 const LABEL_BYTES: usize = 20;
 const LANG_BYTES: usize = 8;
 const EXIT_BYTES: usize = 12;
@@ -230,6 +237,7 @@ impl RoadGraph {
             self.exits.len(),
             self.string_start.len(),
             self.string_bytes.len(),
+            self.charging_stations.len(),
         ] {
             out.extend_from_slice(&(count as u64).to_le_bytes());
         }
@@ -315,6 +323,16 @@ impl RoadGraph {
             }
             Section::StringStart => put_u32s(out, &self.string_start),
             Section::StringBytes => out.extend_from_slice(&self.string_bytes),
+            Section::ChargingStations => {
+                out.reserve(self.charging_stations.len() * STATION_BYTES);
+                for s in &self.charging_stations {
+                    put_u32s(out, &[s.id, s.name, s.operator, s.sockets]);
+                    put_lonlats(out, &[s.lonlat, s.road_lonlat]);
+                    put_u32s(out, &[s.edge]);
+                    put_f32s(out, &[s.offset_m, s.power_kw]);
+                    put_u32s(out, &[s.capacity]);
+                }
+            }
         }
     }
 
@@ -443,6 +461,7 @@ impl RoadGraph {
         same("in_edges", self.in_edges.len(), m)?;
         same("edge_rank", self.edge_rank.len(), m)?;
         self.validate_names()?;
+        self.validate_stations()?;
         let mut ranked = vec![false; m];
         for &r in &self.edge_rank {
             match ranked.get_mut(r as usize) {
@@ -595,6 +614,7 @@ impl Header {
             exits,
             string_starts,
             string_bytes,
+            stations,
         ] = self.counts;
         match section {
             Section::NodeLonLat => (16, nodes),
@@ -629,6 +649,7 @@ impl Header {
             Section::Exits => (EXIT_BYTES, exits),
             Section::StringStart => (4, string_starts),
             Section::StringBytes => (1, string_bytes),
+            Section::ChargingStations => (STATION_BYTES, stations),
         }
     }
 
@@ -672,6 +693,7 @@ fn parse_header(r: &mut ByteReader<'_>) -> Result<Header, GraphFileError> {
         "exit count",
         "string offset count",
         "string byte count",
+        "charging station count",
     ]) {
         *c = usize::try_from(r.u64(what)?).map_err(|_| r.corrupt(format!("{what} too large")))?;
     }
@@ -859,6 +881,32 @@ fn parse_sections(
             }
             Section::StringStart => g.string_start = u32s(),
             Section::StringBytes => g.string_bytes = data.to_vec(),
+            Section::ChargingStations => {
+                g.charging_stations = data
+                    .chunks_exact(STATION_BYTES)
+                    .map(|c| {
+                        let u = |i: usize| u32::from_le_bytes([c[i], c[i + 1], c[i + 2], c[i + 3]]);
+                        let f = |i: usize| f32::from_le_bytes([c[i], c[i + 1], c[i + 2], c[i + 3]]);
+                        let d = |i: usize| {
+                            let mut a = [0u8; 8];
+                            a.copy_from_slice(&c[i..i + 8]);
+                            f64::from_le_bytes(a)
+                        };
+                        super::stations::ChargingStation {
+                            id: u(0),
+                            name: u(4),
+                            operator: u(8),
+                            sockets: u(12),
+                            lonlat: [d(16), d(24)],
+                            road_lonlat: [d(32), d(40)],
+                            edge: u(48),
+                            offset_m: f(52),
+                            power_kw: f(56),
+                            capacity: u(60),
+                        }
+                    })
+                    .collect();
+            }
         }
     }
     Ok((g, header.meta))
@@ -942,6 +990,18 @@ mod tests {
             }],
             string_start: vec![0, 0, 10, 12, 14, 24],
             string_bytes: b"Triq BajdaA1enWhite Road".to_vec(),
+            charging_stations: vec![crate::graph::stations::ChargingStation {
+                id: 3,
+                name: 1,
+                operator: 0,
+                sockets: 2,
+                lonlat: [14.0005, 35.0001],
+                road_lonlat: [14.0005, 35.0],
+                edge: 0,
+                offset_m: 45.5,
+                power_kw: 22.0,
+                capacity: 2,
+            }],
         }
     }
 
@@ -973,6 +1033,10 @@ mod tests {
         let mut bad = g.clone();
         bad.edge_label[0] = 7;
         assert!(bad.validate().is_err());
+        assert_eq!(back.charging_stations, g.charging_stations);
+        let mut bad = g.clone();
+        bad.charging_stations[0].edge = 9;
+        assert!(bad.validate().unwrap_err().contains("charging station"));
     }
 
     #[test]

@@ -12,6 +12,7 @@ pub mod chains;
 pub mod io;
 pub mod names;
 pub mod order;
+pub mod stations;
 
 use std::ops::Range;
 
@@ -232,6 +233,10 @@ pub struct RoadGraph {
     /// is empty.
     pub string_start: Vec<u32>,
     pub string_bytes: Vec<u8>,
+
+    /// Charging stations snapped to the roads, in the order they were added (see
+    /// [`stations`]); their texts are in the string table.
+    pub charging_stations: Vec<stations::ChargingStation>,
 }
 
 impl RoadGraph {

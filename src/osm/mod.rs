@@ -6,6 +6,7 @@
 
 pub mod pbf;
 pub mod profile;
+pub mod stations;
 pub mod xml;
 
 use std::path::{Path, PathBuf};
@@ -103,6 +104,8 @@ pub struct OsmData {
     pub restrictions: Vec<OsmRestriction>,
     /// `highway=motorway_junction` nodes with a `ref` or `name`: `(id, ref, name)`, sorted.
     pub exits: Vec<(i64, String, String)>,
+    /// `amenity=charging_station` nodes and ways, sorted by id.
+    pub charging_stations: Vec<stations::OsmStation>,
     pub stats: ReadStats,
 }
 
@@ -145,6 +148,13 @@ impl Collector {
         if profile::node_blocks_cars(tags) {
             self.data.barriers.push(id);
         }
+        if stations::is_charging_station(tags) {
+            self.data.charging_stations.push(stations::OsmStation {
+                id: format!("node/{id}"),
+                place: stations::StationPlace::Node([lon, lat]),
+                tags: stations::station_tags(tags),
+            });
+        }
         if profile::tag(tags, "highway") == Some("motorway_junction") {
             let text = |key| profile::tag(tags, key).unwrap_or("").trim().to_string();
             let (reference, name) = (text("ref"), text("name"));
@@ -156,6 +166,14 @@ impl Collector {
 
     pub fn way(&mut self, id: i64, refs: impl Iterator<Item = i64>, tags: &Tags) {
         self.data.stats.ways_read += 1;
+        if stations::is_charging_station(tags) {
+            self.data.charging_stations.push(stations::OsmStation {
+                id: format!("way/{id}"),
+                place: stations::StationPlace::Way(refs.collect()),
+                tags: stations::station_tags(tags),
+            });
+            return;
+        }
         match profile::way_profile(tags) {
             Ok(profile) => {
                 self.data.stats.drivable_ways += 1;
@@ -247,6 +265,7 @@ impl Collector {
         a.ways.extend(b.ways);
         a.restrictions.extend(b.restrictions);
         a.exits.extend(b.exits);
+        a.charging_stations.extend(b.charging_stations);
         let (s, t) = (&mut a.stats, b.stats);
         s.nodes_read += t.nodes_read;
         s.ways_read += t.ways_read;
@@ -282,6 +301,8 @@ impl Collector {
         d.restrictions.sort_by_key(|r| r.relation_id);
         d.exits.sort_by_key(|x| x.0);
         d.exits.dedup_by_key(|x| x.0);
+        d.charging_stations.sort_by(|a, b| a.id.cmp(&b.id));
+        d.charging_stations.dedup_by(|a, b| a.id == b.id);
         d
     }
 }

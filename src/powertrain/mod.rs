@@ -2,11 +2,13 @@
 //! breakdown by cause. Pure physics: no I/O.
 
 pub mod calibrate;
+pub mod charging;
 pub mod presets;
 pub mod sim;
 pub mod trace;
 pub mod vehicle;
 
+pub use charging::ChargingCurve;
 pub use sim::{
     Breakdown, EnergyAccumulator, FuelResult, Infeasible, PowertrainError, SimResult, simulate,
     simulate_with_initial_soc,

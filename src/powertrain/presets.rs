@@ -6,6 +6,7 @@
 //! B term, no gear ratio, tyre cornering stiffness or battery circuit; where a number is not
 //! FASTSim's, its doc comment says where it comes from.
 
+use super::charging::ChargingCurve;
 use super::vehicle::{Battery, Combustion, Electric, Motor, Powertrain, Regen, RoadLoad, Vehicle};
 
 const NAMES: &[&str] = &[
@@ -79,6 +80,14 @@ fn volt_2013() -> Vehicle {
                 initial_soc: 0.719,
             },
             charger_efficiency: 0.90,
+            // The 2013 Volt has no DC fast charging: its on-board charger takes 3.3 kW
+            // on a 240 V J1772 station (Chevrolet's 2013 Volt specifications: "about 4
+            // hours" at 240 V for the 16.5 kWh pack); the taper above 90 % is a guess.
+            charging: ChargingCurve {
+                max_power_kw: 3.3,
+                knee_soc: 0.9,
+                full_power_kw: 1.0,
+            },
         }),
     }
 }
@@ -112,6 +121,7 @@ struct FastsimBev {
     capacity_wh: f64,
     initial_soc: f64,
     charger_efficiency: f64,
+    charging: ChargingCurve,
 }
 
 fn fastsim_bev(b: FastsimBev) -> Vehicle {
@@ -156,6 +166,7 @@ fn fastsim_bev(b: FastsimBev) -> Vehicle {
                 initial_soc: b.initial_soc,
             },
             charger_efficiency: b.charger_efficiency,
+            charging: b.charging,
         }),
     }
 }
@@ -185,6 +196,14 @@ fn bolt_2017() -> Vehicle {
         capacity_wh: 60_000.0,
         initial_soc: 0.98,
         charger_efficiency: 0.86,
+        // DC fast charging (CCS) rated 50 kW by Chevrolet (2017 Bolt EV specifications:
+        // "up to 90 miles of range in 30 minutes"); published charging-curve tests of the
+        // 60 kWh pack show a ~55 kW peak held to about 50 % and a taper above it.
+        charging: ChargingCurve {
+            max_power_kw: 55.0,
+            knee_soc: 0.5,
+            full_power_kw: 10.0,
+        },
     })
 }
 
@@ -213,6 +232,14 @@ fn leaf_2016() -> Vehicle {
         capacity_wh: 30_000.0,
         initial_soc: 0.95,
         charger_efficiency: 0.86,
+        // CHAdeMO DC charging rated 50 kW by Nissan (2016 Leaf 30 kWh specifications:
+        // "80 % in about 30 minutes"); measured sessions peak near 45 kW and taper from
+        // about 60 %.
+        charging: ChargingCurve {
+            max_power_kw: 45.0,
+            knee_soc: 0.6,
+            full_power_kw: 5.0,
+        },
     })
 }
 
@@ -242,6 +269,14 @@ fn model3_2022() -> Vehicle {
         capacity_wh: 54_000.0,
         initial_soc: 0.98,
         charger_efficiency: 0.86,
+        // Supercharging rated 170 kW peak by Tesla for the 2022 Model 3 RWD (standard
+        // range, LFP pack); published curves hold the peak to about 35 % and fall to a
+        // few tens of kW near full.
+        charging: ChargingCurve {
+            max_power_kw: 170.0,
+            knee_soc: 0.35,
+            full_power_kw: 15.0,
+        },
     })
 }
 

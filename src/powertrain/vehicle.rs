@@ -66,6 +66,10 @@ pub struct Electric {
     pub battery: Battery,
     /// Wall-to-battery efficiency: AC = DC / charger_efficiency.
     pub charger_efficiency: f64,
+    /// How fast the battery charges at a station (charging stops on routes); a vehicle
+    /// given without one gets [`ChargingCurve::default`].
+    #[serde(default)]
+    pub charging: super::charging::ChargingCurve,
 }
 
 /// Regenerative braking: fraction of the (clipped) braking force the motor takes.
@@ -200,6 +204,30 @@ impl Vehicle {
                 )?;
                 positive((p, "battery.capacity_wh"), b.capacity_wh)?;
                 efficiency((p, "battery.initial_soc"), b.initial_soc)?;
+                let c = &e.charging;
+                positive((p, "charging.max_power_kw"), c.max_power_kw)?;
+                within(
+                    (p, "charging.max_power_kw"),
+                    c.max_power_kw,
+                    0.5,
+                    1000.0,
+                    "must be 0.5 to 1000 kW (a slow wall socket to the fastest DC charger)",
+                )?;
+                within(
+                    (p, "charging.knee_soc"),
+                    c.knee_soc,
+                    0.05,
+                    0.99,
+                    "must be 0.05 to 0.99 (where the taper starts)",
+                )?;
+                positive((p, "charging.full_power_kw"), c.full_power_kw)?;
+                within(
+                    (p, "charging.full_power_kw"),
+                    c.full_power_kw,
+                    0.0,
+                    c.max_power_kw,
+                    "must be at most charging.max_power_kw",
+                )?;
             }
             Powertrain::Combustion(c) => {
                 let p = "powertrain.combustion";

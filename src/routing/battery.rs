@@ -36,6 +36,16 @@ pub struct BatteryReport {
     pub arrival_soc: f64,
     /// One sample every [`SOC_SAMPLE_M`] and at the end, when asked for.
     pub soc_profile: Vec<SocSample>,
+    /// Charging stops along the way, in order (routes planned with charging).
+    pub charges: Vec<SocCharge>,
+}
+
+/// A charge at a stop: the state of charge on arrival, and after charging.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SocCharge {
+    pub at_m: f64,
+    pub arrival_soc: f64,
+    pub departure_soc: f64,
 }
 
 /// Follows the state of charge step by step (see the module docs).
@@ -50,6 +60,7 @@ pub struct SocTrack {
     wasted_wh: f64,
     keep_samples: bool,
     samples: Vec<SocSample>,
+    charges: Vec<SocCharge>,
 }
 
 impl SocTrack {
@@ -70,7 +81,24 @@ impl SocTrack {
             } else {
                 Vec::new()
             },
+            charges: Vec::new(),
         }
+    }
+
+    /// Charges to `soc` where the drive has got to (never down; nothing once empty: a
+    /// stranded car reaches no station).
+    pub fn charge_to(&mut self, soc: f64) {
+        if self.empty_at_m.is_some() {
+            return;
+        }
+        let departure = soc.clamp(self.soc, 1.0);
+        self.charges.push(SocCharge {
+            at_m: self.at_m,
+            arrival_soc: self.soc,
+            departure_soc: departure,
+        });
+        self.soc = departure;
+        self.push_sample(self.at_m, true);
     }
 
     /// The battery gives `energy_wh` (negative: takes it back) on the way to `to_m`.
@@ -144,6 +172,7 @@ impl SocTrack {
             regen_wasted_wh: self.wasted_wh,
             arrival_soc: self.soc,
             soc_profile: self.samples,
+            charges: self.charges,
         }
     }
 }
@@ -181,6 +210,24 @@ mod tests {
         assert!((r.regen_wasted_wh - 100.0).abs() < 1e-9);
         assert!((r.arrival_soc - 0.95).abs() < 1e-12);
         assert!(r.soc_profile.is_empty());
+    }
+
+    #[test]
+    fn a_charge_lifts_the_soc_and_is_recorded() {
+        let mut t = SocTrack::new(1000.0, 0.5, false);
+        t.spend(1000.0, 400.0);
+        t.charge_to(0.8);
+        t.spend(2000.0, 600.0);
+        let r = t.finish();
+        assert!(r.feasible);
+        assert_eq!(r.charges.len(), 1);
+        assert!((r.charges[0].arrival_soc - 0.1).abs() < 1e-12);
+        assert!((r.arrival_soc - 0.2).abs() < 1e-12);
+        // Once empty, no charge revives the car.
+        let mut t = SocTrack::new(1000.0, 0.1, false);
+        t.spend(1000.0, 200.0);
+        t.charge_to(0.8);
+        assert_eq!(t.finish().arrival_soc, 0.0);
     }
 
     #[test]

@@ -66,7 +66,7 @@ pub struct RouteEngine {
 }
 
 /// Keys of the pinned metrics.
-const TIME_METRIC: &str = "time";
+pub(super) const TIME_METRIC: &str = "time";
 const DISTANCE_METRIC: &str = "distance";
 
 impl std::fmt::Debug for RouteEngine {
@@ -126,7 +126,7 @@ fn check_graph(g: &RoadGraph) -> Result<(), String> {
     Ok(())
 }
 
-fn invalid(field: &'static str, reason: impl Into<String>) -> RoutingError {
+pub(super) fn invalid(field: &'static str, reason: impl Into<String>) -> RoutingError {
     RoutingError::InvalidParameter {
         field,
         reason: reason.into(),
@@ -156,9 +156,10 @@ fn check_coordinate(index: usize, [lon, lat]: [f64; 2]) -> Result<(), RoutingErr
 
 /// A snapped waypoint with the endpoints the search starts or ends at (both directions
 /// of a two-way road).
-struct Snapped {
-    waypoint: SnappedWaypoint,
-    endpoints: Vec<Endpoint>,
+#[derive(Clone)]
+pub(super) struct Snapped {
+    pub(super) waypoint: SnappedWaypoint,
+    pub(super) endpoints: Vec<Endpoint>,
 }
 
 /// One candidate: a path per leg and the searches that found it.
@@ -228,7 +229,7 @@ impl RouteEngine {
         &self.cch
     }
 
-    fn time_weighting(&self) -> TimeWeighting<'_> {
+    pub(super) fn time_weighting(&self) -> TimeWeighting<'_> {
         TimeWeighting {
             graph: &self.graph,
             turns: &self.turns,
@@ -293,12 +294,12 @@ impl RouteEngine {
         )
     }
 
-    fn with_space<T>(&self, f: impl FnOnce(&mut CchSpace) -> T) -> T {
+    pub(super) fn with_space<T>(&self, f: impl FnOnce(&mut CchSpace) -> T) -> T {
         self.spaces.with(&self.cch, f)
     }
 
     /// Snaps `lonlat` to the nearest drivable (non-ferry) road within `radius_m`.
-    fn snap_one(
+    pub(super) fn snap_one(
         &self,
         index: usize,
         lonlat: [f64; 2],
@@ -440,7 +441,7 @@ impl RouteEngine {
             .collect())
     }
 
-    fn check_request(&self, req: &RouteRequest) -> Result<(), RoutingError> {
+    pub(super) fn check_request(&self, req: &RouteRequest) -> Result<(), RoutingError> {
         if req.waypoints.len() < 2 {
             return Err(RoutingError::TooFewWaypoints {
                 got: req.waypoints.len(),
@@ -505,7 +506,7 @@ impl RouteEngine {
         Ok(())
     }
 
-    fn snap_all(
+    pub(super) fn snap_all(
         &self,
         points: &[[f64; 2]],
         radius_m: f64,
@@ -519,7 +520,7 @@ impl RouteEngine {
     }
 
     /// One best path per leg under `w` (customized as `metric`).
-    fn legs_under<W: Weighting>(
+    pub(super) fn legs_under<W: Weighting>(
         &self,
         (metric, w): (&Metric, &W),
         snapped: &[Snapped],
@@ -823,6 +824,7 @@ impl RouteEngine {
             departure_soc,
             policy: req.signals,
             include: req.include,
+            charge_at: &[],
         };
         let memo = DriveMemo::default();
         let scored: Vec<ScoredRoute> = candidates
@@ -904,37 +906,18 @@ impl RouteEngine {
         Ok(RouteResponse { routes, waypoints })
     }
 
-    /// Time, distance and energy from every source to every destination along the
-    /// time-fastest path (see [`MatrixResponse`]).
-    pub fn matrix(&self, req: &MatrixRequest) -> Result<MatrixResponse, RoutingError> {
-        let cells = req.sources.len().saturating_mul(req.destinations.len());
-        if cells > MAX_MATRIX_CELLS {
-            return Err(RoutingError::MatrixTooBig {
-                sources: req.sources.len(),
-                destinations: req.destinations.len(),
-                max_cells: MAX_MATRIX_CELLS,
-            });
-        }
-        if req.sources.is_empty() || req.destinations.is_empty() {
-            return Err(RoutingError::TooFewWaypoints { got: cells });
-        }
-        if !(req.snap_radius_m.is_finite() && req.snap_radius_m > 0.0) {
-            return Err(invalid(
-                "snap_radius_m",
-                format!("{} is not a positive distance", req.snap_radius_m),
-            ));
-        }
-        req.vehicle
-            .validate()
-            .map_err(|e| invalid("vehicle", e.to_string()))?;
-        req.driver
-            .validate()
-            .map_err(|e| invalid("driver", e.to_string()))?;
-        let sources = self.snap_all(&req.sources, req.snap_radius_m, 0)?;
-        let destinations =
-            self.snap_all(&req.destinations, req.snap_radius_m, req.sources.len())?;
-        let profile_id = profile_key(&req.vehicle, &req.driver)?;
-        let profile = self.profile(&req.vehicle, &req.driver)?;
+    /// `(time, distance, energy)` from every source set to every target set along the
+    /// time-fastest path: the matrix's bucket table (energy: the profile's edge energies
+    /// with the height potential added back, signals at the expected policy).
+    pub(super) fn fastest_table(
+        &self,
+        vehicle: &Vehicle,
+        driver: &Driver,
+        source_sets: &[Vec<Endpoint>],
+        targets: Vec<Vec<Endpoint>>,
+    ) -> Result<Vec<Vec<Option<(f64, f64, f64)>>>, RoutingError> {
+        let profile_id = profile_key(vehicle, driver)?;
+        let profile = self.profile(vehicle, driver)?;
         let g = &*self.graph;
         let time_w = self.time_weighting();
         let payload = MatrixPayload {
@@ -966,20 +949,52 @@ impl RouteEngine {
                 TableMetric::bytes,
             )
             .unwrap_or_else(|never| match never {});
-        let source_sets: Vec<Vec<Endpoint>> = sources.iter().map(|s| s.endpoints.clone()).collect();
-        let targets: Vec<Vec<Endpoint>> =
-            destinations.iter().map(|d| d.endpoints.clone()).collect();
-        let buckets =
-            self.destination_buckets(&profile_id, &table, &time_w, &payload, targets.clone());
-        let rows: Vec<Vec<Option<(f64, f64, f64)>>> =
-            table::rows(&self.cch, &table, &time_w, &payload, &buckets, &source_sets)
+        let buckets = self.destination_buckets(&profile_id, &table, &time_w, &payload, targets);
+        Ok(
+            table::rows(&self.cch, &table, &time_w, &payload, &buckets, source_sets)
                 .into_iter()
                 .map(|row| {
                     row.into_iter()
                         .map(|c| c.map(|(t, [d, e])| (t, d, e)))
                         .collect()
                 })
-                .collect();
+                .collect(),
+        )
+    }
+
+    /// Time, distance and energy from every source to every destination along the
+    /// time-fastest path (see [`MatrixResponse`]).
+    pub fn matrix(&self, req: &MatrixRequest) -> Result<MatrixResponse, RoutingError> {
+        let cells = req.sources.len().saturating_mul(req.destinations.len());
+        if cells > MAX_MATRIX_CELLS {
+            return Err(RoutingError::MatrixTooBig {
+                sources: req.sources.len(),
+                destinations: req.destinations.len(),
+                max_cells: MAX_MATRIX_CELLS,
+            });
+        }
+        if req.sources.is_empty() || req.destinations.is_empty() {
+            return Err(RoutingError::TooFewWaypoints { got: cells });
+        }
+        if !(req.snap_radius_m.is_finite() && req.snap_radius_m > 0.0) {
+            return Err(invalid(
+                "snap_radius_m",
+                format!("{} is not a positive distance", req.snap_radius_m),
+            ));
+        }
+        req.vehicle
+            .validate()
+            .map_err(|e| invalid("vehicle", e.to_string()))?;
+        req.driver
+            .validate()
+            .map_err(|e| invalid("driver", e.to_string()))?;
+        let sources = self.snap_all(&req.sources, req.snap_radius_m, 0)?;
+        let destinations =
+            self.snap_all(&req.destinations, req.snap_radius_m, req.sources.len())?;
+        let source_sets: Vec<Vec<Endpoint>> = sources.iter().map(|s| s.endpoints.clone()).collect();
+        let targets: Vec<Vec<Endpoint>> =
+            destinations.iter().map(|d| d.endpoints.clone()).collect();
+        let rows = self.fastest_table(&req.vehicle, &req.driver, &source_sets, targets.clone())?;
         let pick = |k: usize| -> Vec<Vec<Option<f64>>> {
             rows.iter()
                 .map(|row| {

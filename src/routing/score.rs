@@ -57,6 +57,9 @@ pub struct ScoreContext<'a> {
     pub departure_soc: f64,
     pub policy: SignalPolicy,
     pub include: Include,
+    /// Per waypoint: the state of charge a charging stop there charges to (`None`, or a
+    /// slice shorter than the waypoints: no charging).
+    pub charge_at: &'a [Option<f64>],
 }
 
 /// A corner before synthesis, with what the response needs.
@@ -918,6 +921,9 @@ pub fn score_route_with(
             }
         }
         if li + 1 < layout.len() {
+            if let (Some(track), Some(Some(to))) = (track.as_mut(), ctx.charge_at.get(li + 1)) {
+                track.charge_to(*to);
+            }
             stops_count += 1.0;
             if ctx.include.events {
                 let w = waypoints[li + 1];
@@ -990,6 +996,7 @@ pub fn score_route_with(
             energy_percent: 0.0,
         },
         objective_cost: 0.0,
+        charging: None,
         geometry,
         legs: out_legs,
         corners,

@@ -294,6 +294,9 @@ pub struct ScoredRoute {
     pub savings_vs_fastest: Savings,
     /// The objective's value for this route (Wh, s, m, or money).
     pub objective_cost: f64,
+    /// With `charging` on the request: the stops and the charging time (included in
+    /// `duration_s`), or why no plan was found.
+    pub charging: Option<super::charging::ChargingReport>,
     /// `[lon, lat]` points, first at the origin's snapped location, last at the destination's.
     pub geometry: Vec<[f64; 2]>,
     pub legs: Vec<Leg>,

@@ -121,6 +121,7 @@ proptest! {
                 breakdown: true,
                 steps: false,
             },
+            charge_at: &[],
         };
         let last = *edges.last().unwrap();
         let path = EdgePath { edges: edges.clone(), start_fraction, end_fraction, cost: 0.0 };

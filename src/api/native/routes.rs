@@ -143,6 +143,73 @@ pub struct RoutesRequest {
     pub snap_radius_m: Option<f64>,
     #[serde(default)]
     pub include: IncludeSpec,
+    /// Plan the charging stops the trip needs (battery cars): one route, least total time
+    /// (driving plus charging), with `charging_stops`.
+    #[serde(default)]
+    pub charging: Option<ChargingSpec>,
+}
+
+/// Charging options of a route request.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ChargingSpec {
+    /// The state of charge to keep at every stop and at the destination, in [0, 1).
+    pub min_soc: f64,
+    /// What a stop charges to at most, above `min_soc` (default 0.8).
+    #[serde(default)]
+    pub target_soc: Option<f64>,
+    /// A cap on the charging power, kW (the station's and the car's limits apply too).
+    #[serde(default)]
+    pub max_power_kw: Option<f64>,
+}
+
+/// A planned charging stop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ChargingStop {
+    pub station: ChargingStation,
+    /// Metres from the route's start.
+    pub at_m: f64,
+    pub arrival_soc: f64,
+    pub departure_soc: f64,
+    /// DC energy into the battery.
+    pub energy_charged_wh: f64,
+    pub charging_time_s: f64,
+}
+
+/// A charging station.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ChargingStation {
+    /// `node/<id>` or `way/<id>` (the OSM extract), `geojson:<id>` (a stations file).
+    pub id: String,
+    pub name: String,
+    pub operator: String,
+    /// Where the station is mapped.
+    #[schema(value_type = Vec<f64>)]
+    pub location: [f64; 2],
+    /// Where the route stops for it on the road.
+    #[schema(value_type = Vec<f64>)]
+    pub road_location: [f64; 2],
+    /// The power planned with, kW: the most any socket gives, or 11 kW when untagged.
+    pub power_kw: f64,
+    /// Whether the power is tagged (false: the 11 kW assumption).
+    pub power_tagged: bool,
+}
+
+/// What charging did on a route.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ChargingSummary {
+    /// Included in the route's `duration_s`.
+    pub charging_time_s: f64,
+    pub driving_time_s: f64,
+    pub stations_considered: u64,
+    /// Why no plan keeps the battery above `min_soc` (the route is then the ordinary one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// The synthesized drive used more energy than planned, so the plan was made again
+    /// with the leg energies scaled up.
+    pub replanned: bool,
+    /// The driven charge still dips below `min_soc` at a stop or the destination.
+    pub below_min_soc: bool,
 }
 
 /// A GeoJSON LineString of `[lon, lat]` points.
@@ -394,6 +461,11 @@ pub struct Route {
     /// at the end, or where the battery runs empty).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub soc_profile: Option<Vec<SocSample>>,
+    /// With `charging`: the stops, in order (empty when none is needed or no plan exists).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charging_stops: Option<Vec<ChargingStop>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charging: Option<ChargingSummary>,
 }
 
 fn yes() -> bool {
@@ -693,6 +765,35 @@ fn to_route(
                 })
                 .collect()
         }),
+        charging_stops: route.charging.as_ref().map(|c| {
+            c.stops
+                .iter()
+                .map(|s| ChargingStop {
+                    station: ChargingStation {
+                        id: s.station_id.clone(),
+                        name: s.name.clone(),
+                        operator: s.operator.clone(),
+                        location: s.location,
+                        road_location: s.road_location,
+                        power_kw: s.power_kw,
+                        power_tagged: s.power_tagged,
+                    },
+                    at_m: s.at_m,
+                    arrival_soc: s.arrival_soc,
+                    departure_soc: s.departure_soc,
+                    energy_charged_wh: s.energy_charged_wh,
+                    charging_time_s: s.charging_time_s,
+                })
+                .collect()
+        }),
+        charging: route.charging.as_ref().map(|c| ChargingSummary {
+            charging_time_s: c.charging_time_s,
+            driving_time_s: c.driving_time_s,
+            stations_considered: c.stations_considered as u64,
+            reason: c.reason.clone(),
+            replanned: c.replanned,
+            below_min_soc: c.below_min_soc,
+        }),
         road_profile: include.speed_profile.then(|| {
             route
                 .road_profile
@@ -727,11 +828,21 @@ pub async fn post_routes(
     ApiJson(body): ApiJson<RoutesRequest>,
 ) -> Result<FiniteJson<RoutesResponse>, ApiError> {
     let request = build_request(&state, &caller, &body).await?;
+    let charging = body.charging.map(|c| routing::charging::ChargingOptions {
+        min_soc: c.min_soc,
+        target_soc: c
+            .target_soc
+            .unwrap_or(routing::charging::DEFAULT_TARGET_SOC),
+        max_power_kw: c.max_power_kw,
+    });
     let engine = state.engine.clone();
     let want_steps = body.include.steps;
     let (response, mut all_steps) = state
         .run_blocking(Some(permit), move || {
-            let response = engine.route(&request)?;
+            let response = match &charging {
+                Some(options) => engine.route_with_charging(&request, options)?,
+                None => engine.route(&request)?,
+            };
             let all_steps: Vec<Vec<Vec<routing::steps::RouteStep>>> = if want_steps {
                 response
                     .routes
