@@ -11,7 +11,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::cch::alternatives::alternative_candidates;
 use ecoroute::routing::cch::query::{CchSpace, shortest_path};

@@ -11,7 +11,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::routing::cch::Cch;
 use ecoroute::routing::cch::query::{CchSpace, shortest_path};
 use ecoroute::routing::search::{Endpoint, Weighting};

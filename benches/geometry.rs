@@ -15,7 +15,7 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ecoroute::geometry::curves::{CurveParams, detect_curves};
 use ecoroute::geometry::geodesy::{LocalProjection, polyline_length_m};
-use ecoroute::geometry::snap::SnapIndex;
+use ecoroute::graph::snap::SnapIndex;
 use ecoroute::graph::{NO_EDGE, RoadClass, RoadGraph, StopControl};
 
 const ORIGIN: [f64; 2] = [14.4, 35.85];
@@ -156,14 +156,14 @@ fn snapping(c: &mut Criterion) {
     group.bench_function("rtree_1000_queries", |b| {
         b.iter(|| {
             for q in &queries {
-                let _ = black_box(index.snap(&graph, q[1], q[0], 500.0));
+                let _ = black_box(index.snap(&graph, (*q).into(), 500.0));
             }
         })
     });
     group.bench_function("rtree_nearest5_1000_queries", |b| {
         b.iter(|| {
             for q in &queries {
-                let _ = black_box(index.nearest(&graph, q[1], q[0], 500.0, 5));
+                let _ = black_box(index.nearest(&graph, (*q).into(), 500.0, 5));
             }
         })
     });
@@ -326,7 +326,8 @@ fn malta_curves(c: &mut Criterion) {
 /// Heights and grades for every shape point of the grid graph from a synthetic 3
 /// arc-second tile (rolling hills), against a bare bilinear lookup of the same points.
 fn elevation(c: &mut Criterion) {
-    use ecoroute::elevation::{ElevationParams, SrtmTile, SrtmTiles, graph_shape_elevation};
+    use ecoroute::elevation::{ElevationParams, SrtmTile, SrtmTiles};
+    use ecoroute::ingest::heights::graph_shape_elevation;
     let graph = grid_graph();
     let n = 1201usize;
     let samples: Vec<i16> = (0..n * n)
@@ -351,7 +352,7 @@ fn elevation(c: &mut Criterion) {
     group.bench_function("bilinear_lookup_baseline", |b| {
         b.iter(|| {
             for p in &graph.shape_lonlat {
-                black_box(tiles.height_m(p[1], p[0]));
+                black_box(tiles.height_m((*p).into()));
             }
         })
     });

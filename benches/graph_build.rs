@@ -10,8 +10,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::graph::io::GraphMeta;
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 
 const MALTA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/osm/malta.osm.pbf");
 

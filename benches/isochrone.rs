@@ -10,7 +10,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::isochrone::{IsochroneRequest, capacity_wh};
 use ecoroute::routing::reach::{ReachLimits, ReachMetric, ReachSpace, reach};

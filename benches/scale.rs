@@ -12,10 +12,10 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use ecoroute::geometry::geodesy::haversine_m;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::graph::io::GraphMeta;
 use ecoroute::graph::order::nested_dissection_ranks;
 use ecoroute::graph::{EdgeCurve, NO_EDGE, RoadClass, RoadGraph, StopControl, TurnRestriction};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::weights::{ProfileCost, ProfileWeighting};
 use ecoroute::routing::{

@@ -8,10 +8,10 @@ use anyhow::Context;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::graph::build::{
+use crate::graph::io::{GraphMeta, file_sha256};
+use crate::ingest::{
     BuildOptions, BuildSummary, Phase, Progress, build_from_file, peak_memory_kib,
 };
-use crate::graph::io::{GraphMeta, file_sha256};
 
 #[derive(Debug, ClapArgs)]
 pub struct Args {
@@ -63,11 +63,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (graph, summary) = if std::io::stderr().is_terminal() {
         build_from_file(&args.extract, &options, &mut Bars { bar: None })
     } else {
-        build_from_file(
-            &args.extract,
-            &options,
-            &mut crate::graph::build::NoProgress,
-        )
+        build_from_file(&args.extract, &options, &mut crate::ingest::NoProgress)
     }
     .with_context(|| format!("building a graph from {}", args.extract.display()))?;
     let meta = GraphMeta {
@@ -142,7 +138,7 @@ fn print_summary(s: &BuildSummary, seconds: f64, peak_kib: Option<u64>, output: 
         d.components, d.nodes, d.edges, d.road_km
     );
     if let Some(e) = &s.elevation {
-        let spot = |h: Option<crate::graph::build::SpotHeight>| {
+        let spot = |h: Option<crate::ingest::SpotHeight>| {
             h.map_or("-".to_string(), |h| {
                 // round() + 0.0 prints a height just under zero as 0, not -0.
                 format!(

@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use serde_json::{Value, json};
 
 use crate::graph::RoadGraph;
-use crate::graph::build::{BuildOptions, NoProgress, build_from_file};
+use crate::ingest::{BuildOptions, NoProgress, build_from_file};
 use crate::routing::{
     Include, Objective, RouteEngine, RouteRequest, RouteResponse, ScoredRoute, SignalPolicy,
 };

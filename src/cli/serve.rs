@@ -219,9 +219,9 @@ pub fn load_graph(args: &Args) -> anyhow::Result<(RoadGraph, String)> {
 }
 
 fn build_from_extract(path: &Path, srtm_dir: Option<PathBuf>) -> anyhow::Result<RoadGraph> {
-    let options = crate::graph::build::BuildOptions { srtm_dir };
+    let options = crate::ingest::BuildOptions { srtm_dir };
     let (graph, _summary) =
-        crate::graph::build::build_from_file(path, &options, &mut crate::graph::build::NoProgress)
+        crate::ingest::build_from_file(path, &options, &mut crate::ingest::NoProgress)
             .with_context(|| format!("cannot build a graph from {}", path.display()))?;
     Ok(graph)
 }

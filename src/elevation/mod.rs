@@ -1,11 +1,9 @@
-//! Elevation from SRTM `.hgt` (or `.hgt.zip`) tiles: heights for graph vertices and grade profiles.
+//! Elevation from SRTM `.hgt` (or `.hgt.zip`) tiles: ground heights and grades.
 //!
 //! [`srtm`] reads the tiles (the only file I/O here); [`profile`] is pure: it turns any
-//! [`HeightSource`] into heights along a way or along every edge of a [`RoadGraph`]
-//! (bridges and tunnels interpolated between their ends, lightly smoothed) and heights
-//! into grades.
-//!
-//! [`RoadGraph`]: crate::graph::RoadGraph
+//! [`HeightSource`] into heights along a way (bridges and tunnels interpolated between
+//! their ends, lightly smoothed) and heights into grades. The pass over a whole road graph
+//! is the ingest's (`ingest::heights`), so this module never sees the graph.
 
 pub mod profile;
 pub mod srtm;
@@ -14,22 +12,21 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-pub use profile::{
-    ElevationParams, GradeStep, edge_grade_profile, graph_shape_elevation, segment_grades,
-    way_heights,
-};
+use crate::vocab::LonLat;
+
+pub use profile::{ElevationParams, segment_grades, way_heights};
 pub use srtm::{SrtmTile, SrtmTiles};
 
 /// Anything that knows the ground height at a coordinate.
 pub trait HeightSource {
-    /// Height above sea level in metres at `(lat, lon)` degrees, or `None` where unknown
-    /// (no tile, or a tile that is void there: both are handled alike).
-    fn height_m(&self, lat: f64, lon: f64) -> Option<f64>;
+    /// Height above sea level in metres at `at`, or `None` where unknown (no tile, or a
+    /// tile that is void there: both are handled alike).
+    fn height_m(&self, at: LonLat) -> Option<f64>;
 }
 
-impl<F: Fn(f64, f64) -> Option<f64>> HeightSource for F {
-    fn height_m(&self, lat: f64, lon: f64) -> Option<f64> {
-        self(lat, lon)
+impl<F: Fn(LonLat) -> Option<f64>> HeightSource for F {
+    fn height_m(&self, at: LonLat) -> Option<f64> {
+        self(at)
     }
 }
 

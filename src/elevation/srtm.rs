@@ -17,6 +17,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::{ElevationError, HeightSource};
+use crate::vocab::LonLat;
 
 /// The SRTM void marker.
 pub const VOID: i16 = -32768;
@@ -76,7 +77,8 @@ impl SrtmTile {
 
     /// Bilinear height at `(lat, lon)`; `None` outside the tile, or when one of the four
     /// postings around the point is void.
-    pub fn height_m(&self, lat: f64, lon: f64) -> Option<f64> {
+    pub fn height_m(&self, at: LonLat) -> Option<f64> {
+        let LonLat { lon, lat } = at;
         let heights = self.heights_m.as_ref()?;
         let last = (self.size - 1) as f64;
         let row = (f64::from(self.south_lat) + 1.0 - lat) * last;
@@ -310,7 +312,8 @@ impl SrtmTiles {
 
     /// Bilinear height at `(lat, lon)`, `None` where no tile covers it or the ground is
     /// void there.
-    pub fn height_m(&self, lat: f64, lon: f64) -> Option<f64> {
+    pub fn height_m(&self, at: LonLat) -> Option<f64> {
+        let LonLat { lon, lat } = at;
         if !lat.is_finite() || !lon.is_finite() {
             return None;
         }
@@ -321,13 +324,13 @@ impl SrtmTiles {
         lats.iter()
             .flatten()
             .flat_map(|&a| lons.iter().flatten().map(move |&o| (a, o)))
-            .find_map(|key| self.tiles.get(&key)?.height_m(lat, lon))
+            .find_map(|key| self.tiles.get(&key)?.height_m(at))
     }
 }
 
 impl HeightSource for SrtmTiles {
-    fn height_m(&self, lat: f64, lon: f64) -> Option<f64> {
-        SrtmTiles::height_m(self, lat, lon)
+    fn height_m(&self, at: LonLat) -> Option<f64> {
+        SrtmTiles::height_m(self, at)
     }
 }
 
@@ -366,16 +369,16 @@ mod tests {
         assert_eq!(tile.samples_per_side(), 1201);
         let step = 1.0 / 1200.0;
         // North-west corner.
-        assert_eq!(tile.height_m(36.0, 14.0), Some(0.0));
+        assert_eq!(tile.height_m(LonLat::new(14.0, 36.0)), Some(0.0));
         // Half a sample east and a quarter south of (row 10, col 20).
         let lat = 36.0 - (10.25) * step;
         let lon = 14.0 + 20.5 * step;
-        let h = tile.height_m(lat, lon).unwrap_or(f64::NAN);
+        let h = tile.height_m(LonLat::new(lon, lat)).unwrap_or(f64::NAN);
         assert!((h - (20.5 + 2.0 * 10.25)).abs() < 1e-6, "{h}");
         // South-east corner and outside.
-        let se = tile.height_m(35.0, 15.0).unwrap_or(f64::NAN);
+        let se = tile.height_m(LonLat::new(15.0, 35.0)).unwrap_or(f64::NAN);
         assert!((se - 3600.0).abs() < 1e-6, "{se}");
-        assert_eq!(tile.height_m(34.9, 14.5), None);
+        assert_eq!(tile.height_m(LonLat::new(14.5, 34.9)), None);
     }
 
     #[test]
@@ -393,23 +396,23 @@ mod tests {
         let step = 1.0 / 1200.0;
         // Inside the hole, and between a void and a known posting: unknown.
         assert_eq!(
-            tile.height_m(36.0 - 502.0 * step, 14.0 + 602.0 * step),
+            tile.height_m(LonLat::new(14.0 + 602.0 * step, 36.0 - 502.0 * step)),
             None
         );
         assert_eq!(
-            tile.height_m(36.0 - 499.5 * step, 14.0 + 602.0 * step),
+            tile.height_m(LonLat::new(14.0 + 602.0 * step, 36.0 - 499.5 * step)),
             None
         );
-        assert_eq!(tile.height_m(36.0, 14.0), None);
+        assert_eq!(tile.height_m(LonLat::new(14.0, 36.0)), None);
         // One posting away from the hole, all four neighbours are known.
         let h = tile
-            .height_m(36.0 - 498.5 * step, 14.0 + 602.0 * step)
+            .height_m(LonLat::new(14.0 + 602.0 * step, 36.0 - 498.5 * step))
             .unwrap_or(f64::NAN);
         assert!((h - 100.0).abs() < 1e-9, "{h}");
         // All void: no heights anywhere.
         let void = SrtmTile::from_bytes(35, 14, &tile_bytes(|_, _| VOID))
             .unwrap_or_else(|| panic!("size"));
-        assert_eq!(void.height_m(35.5, 14.5), None);
+        assert_eq!(void.height_m(LonLat::new(14.5, 35.5)), None);
         assert_eq!(void.void_count(), 1201 * 1201);
     }
 
@@ -441,9 +444,12 @@ mod tests {
         assert_eq!(tiles.len(), 2);
         let direct = SrtmTile::from_bytes(35, 14, &plain).unwrap_or_else(|| panic!("size"));
         for (lat, lon) in [(35.5, 14.5), (35.01, 14.99), (35.77, 14.123)] {
-            assert_eq!(tiles.height_m(lat, lon), direct.height_m(lat, lon));
+            assert_eq!(
+                tiles.height_m(LonLat::new(lon, lat)),
+                direct.height_m(LonLat::new(lon, lat))
+            );
         }
-        assert_eq!(tiles.height_m(36.5, 14.5), Some(7.0));
+        assert_eq!(tiles.height_m(LonLat::new(14.5, 36.5)), Some(7.0));
         // The same tile zipped and plain is a duplicate.
         std::fs::write(dir.path().join("N35E014.hgt"), &plain).unwrap_or_else(|e| panic!("{e}"));
         let err = SrtmTiles::open_dir(dir.path()).err();
@@ -514,7 +520,7 @@ mod tests {
         assert_eq!(tile.samples_per_side(), 3601);
         let step = 1.0 / 3600.0;
         let h = tile
-            .height_m(36.0 - 1000.0 * step, 14.0 + 2000.0 * step)
+            .height_m(LonLat::new(14.0 + 2000.0 * step, 36.0 - 1000.0 * step))
             .unwrap_or(f64::NAN);
         assert!((h - 300.0).abs() < 1e-6, "{h}");
     }
@@ -540,14 +546,14 @@ mod tests {
             .unwrap_or_else(|e| panic!("{e}"));
         let tiles = SrtmTiles::open_dir(dir.path()).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(tiles.len(), 1);
-        let h = tiles.height_m(35.5, 14.5).unwrap_or(f64::NAN);
+        let h = tiles.height_m(LonLat::new(14.5, 35.5)).unwrap_or(f64::NAN);
         assert!((h - 600.0).abs() < 1e-6, "{h}");
-        assert_eq!(tiles.height_m(36.5, 14.5), None);
+        assert_eq!(tiles.height_m(LonLat::new(14.5, 36.5)), None);
         // On the shared edges the tile that is present answers (N36E014 and N35E015 are
         // absent).
-        assert_eq!(tiles.height_m(36.0, 14.5), Some(600.0));
-        assert_eq!(tiles.height_m(35.5, 15.0), Some(1200.0));
-        assert_eq!(tiles.height_m(f64::NAN, 14.5), None);
+        assert_eq!(tiles.height_m(LonLat::new(14.5, 36.0)), Some(600.0));
+        assert_eq!(tiles.height_m(LonLat::new(15.0, 35.5)), Some(1200.0));
+        assert_eq!(tiles.height_m(LonLat::new(14.5, f64::NAN)), None);
         // Outside the bbox: not loaded.
         let none = SrtmTiles::open_dir_within(dir.path(), [20.0, 40.0, 21.0, 41.0])
             .unwrap_or_else(|e| panic!("{e}"));

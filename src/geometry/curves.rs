@@ -52,7 +52,7 @@
 //!    which pass's curve is kept where both found one.
 
 use crate::geometry::geodesy::{LocalProjection, polyline_length_m};
-use crate::graph::{EdgeCurve, Side};
+use crate::vocab::{EdgeCurve, Side};
 
 /// Vertices needed in a curve's core before the circle fit is trusted over length/angle.
 pub const MIN_FIT_POINTS: usize = 4;
@@ -442,7 +442,9 @@ fn kink_bound_planar(p: &[[f64; 2]], turn: &[f64], vertex: usize) -> Option<f64>
 /// Wide-window pass for flat curves, as a multiple of the smoothing window.
 const LARGE_WINDOW_FACTOR: f64 = 4.0;
 
-/// One detection pass with a smoothing window of `window_m`.
+/// One detection pass with a smoothing window of `window_m`: seed runs of curvature,
+/// merge what belongs to one curve, then measure each (twice more where arcs touch, so
+/// each S-bend half sees where its neighbour really ends).
 fn detect_at(
     line: &Polyline,
     samples: &[[f64; 2]],
@@ -451,228 +453,10 @@ fn detect_at(
     window_m: f64,
     params: &CurveParams,
 ) -> Vec<EdgeCurve> {
-    let steps = heading.len();
-    let detect_window_m = window_m.min(line.length_m / 2.0);
-    let smooth_h = smooth_triangle(heading, detect_window_m / ds);
-    let curvature = derivative(&smooth_h, ds);
-
-    let k_on = 1.0 / params.max_radius_m;
-    let k_off = k_on / 4.0;
-    let turned = |first: usize, last: usize| smooth_h[last + 1] - smooth_h[first];
-    // Mean turning rate of a run, per metre: its turn over its length less the kernel's
-    // spread (the run spans the arc plus about one window).
-    let rate = |first: usize, last: usize| {
-        let len_m = (last + 1 - first) as f64 * ds;
-        turned(first, last).abs() / (len_m - detect_window_m).max(len_m / 3.0)
-    };
-    // Same-sign runs `a` then `b` belong to one curve when the road keeps turning their way
-    // through the gap at no less than half the faster one's rate (noise dips inside a long
-    // flat arc); a weak same-sign wiggle beyond a tight corner does not qualify.
-    let continues = |a: (usize, usize), b: (usize, usize)| {
-        let sign = turned(a.0, a.1).signum();
-        if turned(b.0, b.1).signum() != sign {
-            return false;
-        }
-        let gap_m = b.0.saturating_sub(a.1 + 1) as f64 * ds;
-        let gap_turn = (smooth_h[b.0.max(a.1 + 1)] - smooth_h[a.1 + 1]) * sign;
-        gap_turn >= 0.5 * rate(a.0, a.1).max(rate(b.0, b.1)) * gap_m
-    };
-    // Seed runs; drop the ones that turn less than vertex noise can; merge what belongs
-    // together, also across a short opposite wiggle that is no curve itself.
-    let noise_rad = params.noise_angle_deg.to_radians();
-    let min_angle_rad = params.min_angle_deg.to_radians();
-    let mut runs: Vec<(usize, usize)> = Vec::new();
-    let max_extend = (detect_window_m / 2.0 / ds).ceil() as usize + 1;
-    for run in find_runs(&curvature, k_on, k_off, max_extend) {
-        if turned(run.0, run.1).abs() < noise_rad {
-            continue;
-        }
-        let n = runs.len();
-        if n >= 1 && continues(runs[n - 1], run) {
-            runs[n - 1].1 = run.1;
-        } else if n >= 2
-            && turned(runs[n - 1].0, runs[n - 1].1).abs() < min_angle_rad
-            && continues(runs[n - 2], run)
-        {
-            runs.pop();
-            runs[n - 2].1 = run.1;
-        } else {
-            runs.push(run);
-        }
-    }
-    // What turns too little is no curve, and must not cut short its neighbours' straights.
-    runs.retain(|r| turned(r.0, r.1).abs() >= min_angle_rad);
-    // Headings at the runs' ends. Where two runs of opposite sign meet (an S-bend's
-    // inflection) the smoothed heading is a rounded peak: the triangular kernel (support
-    // ±L, L = W/2) pulls it back from the true peak heading. With curvatures k1, k2 either
-    // side and a straight gap g between the arcs, the pull is (k1 + k2) m³ / (6 L²) with
-    // m = max(0, L - g/2) (k W / 6 for two arcs that touch, nothing once g ≥ W).
-    let h_start0: Vec<f64> = runs.iter().map(|r| smooth_h[r.0]).collect();
-    let h_end0: Vec<f64> = runs.iter().map(|r| smooth_h[r.1 + 1]).collect();
-    let inflection: Vec<bool> = (0..runs.len())
-        .map(|i| {
-            i > 0 && {
-                let (a, b) = (runs[i - 1], runs[i]);
-                // Noise may open a few samples between the runs at the zero crossing.
-                let run_gap_m = b.0.saturating_sub(a.1 + 1) as f64 * ds;
-                run_gap_m <= detect_window_m / 4.0
-                    && turned(b.0, b.1).signum() == -turned(a.0, a.1).signum()
-            }
-        })
-        .collect();
-    let half_kernel_m = detect_window_m / 2.0;
-    let peak_pull = |k1: f64, k2: f64, gap_m: f64| {
-        let m = (half_kernel_m - gap_m.max(0.0) / 2.0).max(0.0);
-        (k1 + k2) * m.powi(3) / (6.0 * half_kernel_m * half_kernel_m)
-    };
-    let tangent_samples = (2.0 * detect_window_m / ds).ceil() as usize;
-    // One curve from run `r` with end headings `hs`, `he`; the straights either side are
-    // sought within `before_from..` and `..after_to` (sample indices).
-    let measure =
-        |r: usize, hs: f64, he: f64, before_from: usize, after_to: usize| -> Option<Measured> {
-            let (first, last) = runs[r];
-            let before = tangent(
-                samples,
-                first.saturating_sub(tangent_samples).max(before_from),
-                first,
-                hs,
-            );
-            let after = tangent(
-                samples,
-                last + 2,
-                (last + 2 + tangent_samples).min(after_to).max(last + 2),
-                he,
-            );
-            // Angle: the run's smoothed turn, refined by the straights' directions when both
-            // are well measured (the turn may exceed 180°, so unwrap near the run's value).
-            let mut turned_rad = he - hs;
-            let min_straight_m = detect_window_m / 2.0;
-            if before.length_m >= min_straight_m && after.length_m >= min_straight_m {
-                let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
-                    .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
-                let refined = unwrap_near(between, turned_rad);
-                if (refined - turned_rad).abs() < 0.5 {
-                    turned_rad = refined;
-                }
-            }
-            let angle_deg = turned_rad.abs().to_degrees();
-            if angle_deg < params.min_angle_deg {
-                return None;
-            }
-            let middle_m = half_turn_position(&smooth_h, ds, first, last, (hs, he));
-            let from_m = first as f64 * ds;
-            let to_m = ((last + 2) as f64 * ds).min(line.length_m);
-            let vertices = line.vertices_between(from_m, to_m);
-            let mut fitted = fit_tangent_arc(vertices, &before, &after, turned_rad, params);
-            // The run reaches half a window past the arc on either side, so the first straights
-            // stop short of it. Refit them from the tangent points the fit implies, right up to
-            // the arc (still within the neighbouring runs), and fit again.
-            for _ in 0..TANGENT_REFITS {
-                let Some(radius_m) = fitted else { break };
-                let half_arc_m = radius_m * turned_rad.abs() / 2.0;
-                let arc_first =
-                    (((middle_m - half_arc_m) / ds).floor().max(0.0) as usize).max(first);
-                let arc_last = (((middle_m + half_arc_m) / ds).ceil() as usize).min(last + 2);
-                let before = tangent(
-                    samples,
-                    arc_first.saturating_sub(tangent_samples).max(before_from),
-                    arc_first,
-                    hs,
-                );
-                let after = tangent(
-                    samples,
-                    arc_last,
-                    (arc_last + tangent_samples).min(after_to).max(arc_last),
-                    he,
-                );
-                if before.length_m >= min_straight_m && after.length_m >= min_straight_m {
-                    let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
-                        .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
-                    let refined = unwrap_near(between, turned_rad);
-                    if (refined - turned_rad).abs() < 0.5 {
-                        turned_rad = refined;
-                    }
-                }
-                match fit_tangent_arc(vertices, &before, &after, turned_rad, params) {
-                    Some(radius) => fitted = Some(radius),
-                    None => break,
-                }
-            }
-            let angle_deg = turned_rad.abs().to_degrees();
-            if angle_deg < params.min_angle_deg {
-                return None;
-            }
-            let radius_m = fitted.or_else(|| {
-                fit_radius(
-                    line,
-                    heading,
-                    ds,
-                    (first, last),
-                    turned_rad.abs(),
-                    middle_m,
-                    detect_window_m,
-                )
-            })?;
-            // The arc lies about within the run (a flat one may outrun it a little, the run
-            // being where the noisy curvature clears the threshold): a fit implying an arc
-            // twice as long went astray (seen on a multi-turn spiral ramp), and the run's
-            // length over the angle is the better estimate.
-            let run_len_m = to_m - from_m;
-            let radius_m = if radius_m * turned_rad.abs() > 2.0 * run_len_m {
-                run_len_m / turned_rad.abs()
-            } else {
-                // And never longer than the whole shape.
-                radius_m.min(line.length_m / turned_rad.abs())
-            };
-            if radius_m > params.max_radius_m {
-                return None;
-            }
-            let radius_m = radius_m.max(params.min_radius_m);
-            let to_geodesic = line.geodesic_per_planar;
-            let half_arc_m = radius_m * turned_rad.abs() / 2.0;
-            let curve = EdgeCurve {
-                offset_m: (middle_m * to_geodesic) as f32,
-                arc_length_m: (radius_m * turned_rad.abs() * to_geodesic) as f32,
-                radius_m: (radius_m * to_geodesic) as f32,
-                angle_deg: angle_deg as f32,
-                // Local frame is east/north: a positive heading change is counter-clockwise,
-                // i.e. a left-hand bend.
-                side: if turned_rad > 0.0 {
-                    Side::Left
-                } else {
-                    Side::Right
-                },
-            };
-            Some(Measured {
-                curve,
-                radius_m,
-                arc_first: ((middle_m - half_arc_m) / ds).floor().max(0.0) as usize,
-                arc_last: ((middle_m + half_arc_m) / ds).ceil().max(0.0) as usize,
-            })
-        };
-    // First pass: touching arcs assumed to meet without a gap; the straights either side
-    // end at the neighbouring runs.
-    let mut h_start = h_start0.clone();
-    let mut h_end = h_end0.clone();
-    for i in 1..runs.len() {
-        if inflection[i] {
-            let sign = turned(runs[i - 1].0, runs[i - 1].1).signum();
-            let pull = peak_pull(
-                rate(runs[i - 1].0, runs[i - 1].1),
-                rate(runs[i].0, runs[i].1),
-                0.0,
-            );
-            h_end[i - 1] += sign * pull;
-            h_start[i] += sign * pull;
-        }
-    }
-    let first_pass: Vec<Option<Measured>> = (0..runs.len())
-        .map(|r| {
-            let before_from = r.checked_sub(1).map_or(0, |p| runs[p].1 + 2);
-            let after_to = runs.get(r + 1).map_or(steps, |n| n.0);
-            measure(r, h_start[r], h_end[r], before_from, after_to)
-        })
-        .collect();
+    let pass = Pass::new(line, samples, heading, ds, window_m, params);
+    let runs = pass.runs();
+    let inflection = pass.inflections(&runs);
+    let first_pass = pass.measure_all(&runs, &inflection, None);
     if !inflection.iter().any(|&i| i) {
         return first_pass.into_iter().flatten().map(|m| m.curve).collect();
     }
@@ -681,50 +465,315 @@ fn detect_at(
     // neighbouring arcs rather than stopping at their (kernel-widened) runs.
     let mut measured = first_pass;
     for _ in 0..REFINE_PASSES {
-        let mut h_start = h_start0.clone();
-        let mut h_end = h_end0.clone();
+        measured = pass.measure_all(&runs, &inflection, Some(&measured));
+    }
+    measured.into_iter().flatten().map(|m| m.curve).collect()
+}
+
+/// A run of same-sign curvature: `(first, last)` sample indices.
+type Run = (usize, usize);
+
+/// The state of one detection pass: the line, its samples and smoothed heading at one
+/// window.
+struct Pass<'a> {
+    line: &'a Polyline,
+    samples: &'a [[f64; 2]],
+    heading: &'a [f64],
+    ds: f64,
+    detect_window_m: f64,
+    smooth_h: Vec<f64>,
+    params: &'a CurveParams,
+}
+
+impl<'a> Pass<'a> {
+    fn new(
+        line: &'a Polyline,
+        samples: &'a [[f64; 2]],
+        heading: &'a [f64],
+        ds: f64,
+        window_m: f64,
+        params: &'a CurveParams,
+    ) -> Self {
+        let detect_window_m = window_m.min(line.length_m / 2.0);
+        let smooth_h = smooth_triangle(heading, detect_window_m / ds);
+        Self {
+            line,
+            samples,
+            heading,
+            ds,
+            detect_window_m,
+            smooth_h,
+            params,
+        }
+    }
+
+    fn turned(&self, (first, last): Run) -> f64 {
+        self.smooth_h[last + 1] - self.smooth_h[first]
+    }
+
+    /// Mean turning rate of a run, per metre: its turn over its length less the kernel's
+    /// spread (the run spans the arc plus about one window).
+    fn rate(&self, run: Run) -> f64 {
+        let len_m = (run.1 + 1 - run.0) as f64 * self.ds;
+        self.turned(run).abs() / (len_m - self.detect_window_m).max(len_m / 3.0)
+    }
+
+    /// Same-sign runs `a` then `b` belong to one curve when the road keeps turning their
+    /// way through the gap at no less than half the faster one's rate (noise dips inside a
+    /// long flat arc); a weak same-sign wiggle beyond a tight corner does not qualify.
+    fn continues(&self, a: Run, b: Run) -> bool {
+        let sign = self.turned(a).signum();
+        if self.turned(b).signum() != sign {
+            return false;
+        }
+        let gap_m = b.0.saturating_sub(a.1 + 1) as f64 * self.ds;
+        let gap_turn = (self.smooth_h[b.0.max(a.1 + 1)] - self.smooth_h[a.1 + 1]) * sign;
+        gap_turn >= 0.5 * self.rate(a).max(self.rate(b)) * gap_m
+    }
+
+    /// Seed runs; drop the ones that turn less than vertex noise can; merge what belongs
+    /// together, also across a short opposite wiggle that is no curve itself.
+    fn runs(&self) -> Vec<Run> {
+        let curvature = derivative(&self.smooth_h, self.ds);
+        let k_on = 1.0 / self.params.max_radius_m;
+        let k_off = k_on / 4.0;
+        let noise_rad = self.params.noise_angle_deg.to_radians();
+        let min_angle_rad = self.params.min_angle_deg.to_radians();
+        let mut runs: Vec<Run> = Vec::new();
+        let max_extend = (self.detect_window_m / 2.0 / self.ds).ceil() as usize + 1;
+        for run in find_runs(&curvature, k_on, k_off, max_extend) {
+            if self.turned(run).abs() < noise_rad {
+                continue;
+            }
+            let n = runs.len();
+            if n >= 1 && self.continues(runs[n - 1], run) {
+                runs[n - 1].1 = run.1;
+            } else if n >= 2
+                && self.turned(runs[n - 1]).abs() < min_angle_rad
+                && self.continues(runs[n - 2], run)
+            {
+                runs.pop();
+                runs[n - 2].1 = run.1;
+            } else {
+                runs.push(run);
+            }
+        }
+        // What turns too little is no curve, and must not cut short its neighbours'
+        // straights.
+        runs.retain(|&r| self.turned(r).abs() >= min_angle_rad);
+        runs
+    }
+
+    /// Whether run `i` starts an S-bend's second half: it meets the previous run, of
+    /// opposite sign (noise may open a few samples between them at the zero crossing).
+    fn inflections(&self, runs: &[Run]) -> Vec<bool> {
+        (0..runs.len())
+            .map(|i| {
+                i > 0 && {
+                    let (a, b) = (runs[i - 1], runs[i]);
+                    let run_gap_m = b.0.saturating_sub(a.1 + 1) as f64 * self.ds;
+                    run_gap_m <= self.detect_window_m / 4.0
+                        && self.turned(b).signum() == -self.turned(a).signum()
+                }
+            })
+            .collect()
+    }
+
+    /// Where two runs of opposite sign meet (an S-bend's inflection) the smoothed heading
+    /// is a rounded peak: the triangular kernel (support ±L, L = W/2) pulls it back from
+    /// the true peak heading. With curvatures k1, k2 either side and a straight gap g
+    /// between the arcs, the pull is (k1 + k2) m³ / (6 L²) with m = max(0, L - g/2)
+    /// (k W / 6 for two arcs that touch, nothing once g ≥ W).
+    fn peak_pull(&self, k1: f64, k2: f64, gap_m: f64) -> f64 {
+        let half_kernel_m = self.detect_window_m / 2.0;
+        let m = (half_kernel_m - gap_m.max(0.0) / 2.0).max(0.0);
+        (k1 + k2) * m.powi(3) / (6.0 * half_kernel_m * half_kernel_m)
+    }
+
+    /// Measures every run. Without `previous` (the first pass) touching arcs are assumed
+    /// to meet without a gap and the straights either side end at the neighbouring runs;
+    /// with it, the pull and the straights come from where the neighbours' arcs were
+    /// measured, and a run that cannot be measured again keeps its previous measure.
+    fn measure_all(
+        &self,
+        runs: &[Run],
+        inflection: &[bool],
+        previous: Option<&[Option<Measured>]>,
+    ) -> Vec<Option<Measured>> {
+        let steps = self.heading.len();
+        let mut h_start: Vec<f64> = runs.iter().map(|r| self.smooth_h[r.0]).collect();
+        let mut h_end: Vec<f64> = runs.iter().map(|r| self.smooth_h[r.1 + 1]).collect();
+        let measured_at = |r: usize| previous.and_then(|m| m[r].as_ref());
         for i in 1..runs.len() {
             if !inflection[i] {
                 continue;
             }
-            let sign = turned(runs[i - 1].0, runs[i - 1].1).signum();
-            let pull = match (&measured[i - 1], &measured[i]) {
-                (Some(a), Some(b)) => peak_pull(
+            let sign = self.turned(runs[i - 1]).signum();
+            let pull = match (measured_at(i - 1), measured_at(i)) {
+                (Some(a), Some(b)) => self.peak_pull(
                     1.0 / a.radius_m,
                     1.0 / b.radius_m,
-                    (b.arc_first as f64 - a.arc_last as f64) * ds,
+                    (b.arc_first as f64 - a.arc_last as f64) * self.ds,
                 ),
-                _ => peak_pull(
-                    rate(runs[i - 1].0, runs[i - 1].1),
-                    rate(runs[i].0, runs[i].1),
-                    0.0,
-                ),
+                _ => self.peak_pull(self.rate(runs[i - 1]), self.rate(runs[i]), 0.0),
             };
             h_end[i - 1] += sign * pull;
             h_start[i] += sign * pull;
         }
-        measured = (0..runs.len())
+        (0..runs.len())
             .map(|r| {
                 let before_from = match r.checked_sub(1) {
                     None => 0,
-                    Some(p) => match &measured[p] {
+                    Some(p) => match measured_at(p) {
                         Some(m) if inflection[r] => m.arc_last,
                         _ => runs[p].1 + 2,
                     },
                 };
                 let after_to = match runs.get(r + 1) {
                     None => steps,
-                    Some(n) => match &measured[r + 1] {
+                    Some(n) => match measured_at(r + 1) {
                         Some(m) if inflection[r + 1] => m.arc_first,
                         _ => n.0,
                     },
                 };
-                measure(r, h_start[r], h_end[r], before_from, after_to)
-                    .or_else(|| measured[r].clone())
+                self.measure(runs[r], h_start[r], h_end[r], before_from, after_to)
+                    .or_else(|| measured_at(r).cloned())
             })
-            .collect();
+            .collect()
     }
-    measured.into_iter().flatten().map(|m| m.curve).collect()
+
+    /// The straights either side of the arc `arc_first..arc_last` (sample indices), sought
+    /// within `before_from..` and `..after_to`.
+    fn straights(
+        &self,
+        (arc_first, arc_last): Run,
+        (hs, he): (f64, f64),
+        before_from: usize,
+        after_to: usize,
+    ) -> (Tangent, Tangent) {
+        let reach = (2.0 * self.detect_window_m / self.ds).ceil() as usize;
+        let before = tangent(
+            self.samples,
+            arc_first.saturating_sub(reach).max(before_from),
+            arc_first,
+            hs,
+        );
+        let after = tangent(
+            self.samples,
+            arc_last,
+            (arc_last + reach).min(after_to).max(arc_last),
+            he,
+        );
+        (before, after)
+    }
+
+    /// The run's turn refined by the straights' directions when both are well measured
+    /// (the turn may exceed 180°, so unwrapped near the run's value).
+    fn refined_turn(&self, before: &Tangent, after: &Tangent, turned_rad: f64) -> f64 {
+        let min_straight_m = self.detect_window_m / 2.0;
+        if before.length_m < min_straight_m || after.length_m < min_straight_m {
+            return turned_rad;
+        }
+        let between = (before.dir[0] * after.dir[1] - before.dir[1] * after.dir[0])
+            .atan2(before.dir[0] * after.dir[0] + before.dir[1] * after.dir[1]);
+        let refined = unwrap_near(between, turned_rad);
+        if (refined - turned_rad).abs() < 0.5 {
+            refined
+        } else {
+            turned_rad
+        }
+    }
+
+    /// One curve from `run` with end headings `hs`, `he`; the straights either side are
+    /// sought within `before_from..` and `..after_to` (sample indices).
+    fn measure(
+        &self,
+        run: Run,
+        hs: f64,
+        he: f64,
+        before_from: usize,
+        after_to: usize,
+    ) -> Option<Measured> {
+        let (first, last) = run;
+        let (ds, params, line) = (self.ds, self.params, self.line);
+        let (before, after) = self.straights((first, last + 2), (hs, he), before_from, after_to);
+        let mut turned_rad = self.refined_turn(&before, &after, he - hs);
+        if turned_rad.abs().to_degrees() < params.min_angle_deg {
+            return None;
+        }
+        let middle_m = half_turn_position(&self.smooth_h, ds, first, last, (hs, he));
+        let from_m = first as f64 * ds;
+        let to_m = ((last + 2) as f64 * ds).min(line.length_m);
+        let vertices = line.vertices_between(from_m, to_m);
+        let mut fitted = fit_tangent_arc(vertices, &before, &after, turned_rad, params);
+        // The run reaches half a window past the arc on either side, so the first
+        // straights stop short of it. Refit them from the tangent points the fit implies,
+        // right up to the arc (still within the neighbouring runs), and fit again.
+        for _ in 0..TANGENT_REFITS {
+            let Some(radius_m) = fitted else { break };
+            let half_arc_m = radius_m * turned_rad.abs() / 2.0;
+            let arc_first = (((middle_m - half_arc_m) / ds).floor().max(0.0) as usize).max(first);
+            let arc_last = (((middle_m + half_arc_m) / ds).ceil() as usize).min(last + 2);
+            let (before, after) =
+                self.straights((arc_first, arc_last), (hs, he), before_from, after_to);
+            turned_rad = self.refined_turn(&before, &after, turned_rad);
+            match fit_tangent_arc(vertices, &before, &after, turned_rad, params) {
+                Some(radius) => fitted = Some(radius),
+                None => break,
+            }
+        }
+        let angle_deg = turned_rad.abs().to_degrees();
+        if angle_deg < params.min_angle_deg {
+            return None;
+        }
+        let radius_m = fitted.or_else(|| {
+            fit_radius(
+                line,
+                self.heading,
+                ds,
+                (first, last),
+                turned_rad.abs(),
+                middle_m,
+                self.detect_window_m,
+            )
+        })?;
+        // The arc lies about within the run (a flat one may outrun it a little, the run
+        // being where the noisy curvature clears the threshold): a fit implying an arc
+        // twice as long went astray (seen on a multi-turn spiral ramp), and the run's
+        // length over the angle is the better estimate.
+        let run_len_m = to_m - from_m;
+        let radius_m = if radius_m * turned_rad.abs() > 2.0 * run_len_m {
+            run_len_m / turned_rad.abs()
+        } else {
+            // And never longer than the whole shape.
+            radius_m.min(line.length_m / turned_rad.abs())
+        };
+        if radius_m > params.max_radius_m {
+            return None;
+        }
+        let radius_m = radius_m.max(params.min_radius_m);
+        let to_geodesic = line.geodesic_per_planar;
+        let half_arc_m = radius_m * turned_rad.abs() / 2.0;
+        let curve = EdgeCurve {
+            offset_m: (middle_m * to_geodesic) as f32,
+            arc_length_m: (radius_m * turned_rad.abs() * to_geodesic) as f32,
+            radius_m: (radius_m * to_geodesic) as f32,
+            angle_deg: angle_deg as f32,
+            // Local frame is east/north: a positive heading change is counter-clockwise,
+            // i.e. a left-hand bend.
+            side: if turned_rad > 0.0 {
+                Side::Left
+            } else {
+                Side::Right
+            },
+        };
+        Some(Measured {
+            curve,
+            radius_m,
+            arc_first: ((middle_m - half_arc_m) / ds).floor().max(0.0) as usize,
+            arc_last: ((middle_m + half_arc_m) / ds).ceil().max(0.0) as usize,
+        })
+    }
 }
 
 /// Times the straights are re-measured from the arc's fitted tangent points and the arc

@@ -20,6 +20,48 @@ pub fn polyline_length_m(points: &[[f64; 2]]) -> f64 {
     points.windows(2).map(|w| haversine_m(w[0], w[1])).sum()
 }
 
+/// What the points of a polyline are: `[lon, lat]` degrees (segments measured with
+/// [`haversine_m`]) or metres in a [`LocalProjection`] (plain Euclidean segments).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Plane {
+    LonLat,
+    LocalMetres,
+}
+
+impl Plane {
+    fn segment_m(self, a: [f64; 2], b: [f64; 2]) -> f64 {
+        match self {
+            Plane::LonLat => haversine_m(a, b),
+            Plane::LocalMetres => (b[0] - a[0]).hypot(b[1] - a[1]),
+        }
+    }
+}
+
+/// The point `distance_m` along `points` from its first point (clamped to the line: its
+/// first point below 0, its last point past the end) and the distance actually walked.
+/// `None` when the line has no length (or a segment is not finite).
+pub fn point_along(points: &[[f64; 2]], distance_m: f64, plane: Plane) -> Option<([f64; 2], f64)> {
+    let distance_m = distance_m.max(0.0);
+    let mut walked = 0.0;
+    for w in points.windows(2) {
+        let seg = plane.segment_m(w[0], w[1]);
+        if !seg.is_finite() {
+            return None;
+        }
+        if walked + seg >= distance_m && seg > 0.0 {
+            let t = (distance_m - walked) / seg;
+            let p = [
+                w[0][0] + t * (w[1][0] - w[0][0]),
+                w[0][1] + t * (w[1][1] - w[0][1]),
+            ];
+            return Some((p, distance_m));
+        }
+        walked += seg;
+    }
+    let last = *points.last()?;
+    (walked > 1e-6).then_some((last, walked))
+}
+
 /// Initial bearing from `a` to `b`, degrees clockwise from north in `[0, 360)`.
 pub fn bearing_deg(a: [f64; 2], b: [f64; 2]) -> f64 {
     let (lon1, lat1) = (a[0].to_radians(), a[1].to_radians());
@@ -68,6 +110,27 @@ impl LocalProjection {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn point_along_interpolates_and_clamps() {
+        let shape = [[0.0, 0.0], [0.001, 0.0]];
+        let length = haversine_m(shape[0], shape[1]);
+        let (mid, walked) = point_along(&shape, length / 2.0, Plane::LonLat).unwrap();
+        assert!((mid[0] - 0.0005).abs() < 1e-9 && (walked - length / 2.0).abs() < 1e-9);
+        let (end, walked) = point_along(&shape, length * 3.0, Plane::LonLat).unwrap();
+        assert_eq!(end, shape[1]);
+        assert!((walked - length).abs() < 1e-9);
+        assert_eq!(
+            point_along(&shape, -5.0, Plane::LonLat).unwrap().0,
+            shape[0]
+        );
+        let planar = [[0.0, 0.0], [3.0, 4.0]];
+        assert_eq!(
+            point_along(&planar, 2.5, Plane::LocalMetres).unwrap().0,
+            [1.5, 2.0]
+        );
+        assert!(point_along(&[[1.0, 1.0]], 1.0, Plane::LocalMetres).is_none());
+    }
 
     #[test]
     fn one_degree_of_latitude_is_about_111_km() {

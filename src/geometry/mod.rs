@@ -1,9 +1,9 @@
 //! Road geometry: curves along a polyline (radius, angle, side), turn angle and effective
-//! corner radius at intersections, geodesic helpers, polyline simplification for drawing,
-//! and the rstar snapping index.
+//! corner radius at intersections, geodesic helpers, and polyline simplification for
+//! drawing. Pure functions of coordinates: nothing here knows the road graph (the snapping
+//! index over it is `graph::snap`).
 
 pub mod curves;
 pub mod geodesy;
 pub mod simplify;
-pub mod snap;
 pub mod turns;

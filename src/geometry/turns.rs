@@ -15,7 +15,7 @@
 //! Gentle deflections get large radii (30° → 30 m), and nothing is tighter than
 //! [`MIN_TURN_RADIUS_M`], a passenger car's turning circle radius.
 
-use crate::geometry::geodesy::LocalProjection;
+use crate::geometry::geodesy::{LocalProjection, Plane, point_along};
 
 /// How far back along the incoming (and ahead along the outgoing) shape the heading is
 /// measured.
@@ -61,8 +61,8 @@ pub fn turn_between(incoming_shape: &[[f64; 2]], outgoing_shape: &[[f64; 2]]) ->
         .collect();
     let ahead: Vec<[f64; 2]> = outgoing_shape.iter().map(|&p| proj.to_local(p)).collect();
     let (Some((back_point, back_len)), Some((ahead_point, ahead_len))) = (
-        point_along(&back, HEADING_LOOK_M),
-        point_along(&ahead, HEADING_LOOK_M),
+        point_along(&back, HEADING_LOOK_M, Plane::LocalMetres),
+        point_along(&ahead, HEADING_LOOK_M, Plane::LocalMetres),
     ) else {
         return straight;
     };
@@ -87,31 +87,6 @@ pub fn turn_between(incoming_shape: &[[f64; 2]], outgoing_shape: &[[f64; 2]]) ->
         angle_deg,
         radius_m,
     }
-}
-
-/// The point `distance_m` along `points` from its first point (or the last point when the
-/// line is shorter) and the length actually walked. `None` when the line has no length.
-pub fn point_along(points: &[[f64; 2]], distance_m: f64) -> Option<([f64; 2], f64)> {
-    let mut walked = 0.0;
-    for w in points.windows(2) {
-        let seg = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-        if !seg.is_finite() {
-            return None;
-        }
-        if walked + seg >= distance_m && seg > 0.0 {
-            let t = (distance_m - walked) / seg;
-            return Some((
-                [
-                    w[0][0] + t * (w[1][0] - w[0][0]),
-                    w[0][1] + t * (w[1][1] - w[0][1]),
-                ],
-                distance_m,
-            ));
-        }
-        walked += seg;
-    }
-    let last = *points.last()?;
-    (walked > 1e-6).then_some((last, walked))
 }
 
 #[cfg(test)]

@@ -27,7 +27,6 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::build::BuildOptions;
 use super::names::{EdgeLabel, NodeExit};
 use super::{EdgeCurve, RestrictionKind, RoadClass, RoadGraph, Side, StopControl, TurnRestriction};
 
@@ -79,6 +78,13 @@ pub enum GraphFileError {
     },
     #[error("{path} is corrupt: {message}")]
     Corrupt { path: PathBuf, message: String },
+}
+
+/// Options of a build; they are recorded in the graph file's header.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct BuildOptions {
+    /// Folder of SRTM `.hgt` tiles; without it the graph has no elevation.
+    pub srtm_dir: Option<std::path::PathBuf>,
 }
 
 /// What the header says about where a graph came from.

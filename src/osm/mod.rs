@@ -4,13 +4,16 @@
 //! Both readers feed the same [`Collector`], element by element, so a fixture written as
 //! OSM XML goes through exactly the profile rules a real PBF extract does.
 
+pub mod labels;
 pub mod pbf;
 pub mod profile;
 pub mod xml;
 
 use std::path::{Path, PathBuf};
 
-use crate::graph::RestrictionKind;
+pub use labels::WayLabels;
+
+use crate::vocab::RestrictionKind;
 use profile::{NodeControl, Tags, WayProfile, WayRejection};
 
 #[derive(Debug, thiserror::Error)]
@@ -46,7 +49,7 @@ pub struct OsmWay {
     pub profile: WayProfile,
     pub refs: Vec<i64>,
     /// Name, ref, destination signs and lanes, for turn-by-turn steps.
-    pub labels: crate::graph::names::WayLabels,
+    pub labels: WayLabels,
 }
 
 /// The via member of a turn restriction.
@@ -159,14 +162,14 @@ impl Collector {
         match profile::way_profile(tags) {
             Ok(profile) => {
                 self.data.stats.drivable_ways += 1;
-                if profile.class == crate::graph::RoadClass::Ferry {
+                if profile.class == crate::vocab::RoadClass::Ferry {
                     self.data.stats.ferry_ways += 1;
                 }
                 self.data.ways.push(OsmWay {
                     id,
                     profile,
                     refs: refs.collect(),
-                    labels: crate::graph::names::WayLabels::from_tags(tags),
+                    labels: WayLabels::from_tags(tags),
                 });
             }
             Err(WayRejection::NotARoad) => {}

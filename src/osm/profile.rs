@@ -3,7 +3,7 @@
 //! what the energy model needs. Every default is a named constant documented in docs/graph.md
 //! ("Car profile").
 
-use crate::graph::{RoadClass, StopControl, edge_flags};
+use crate::vocab::{RoadClass, StopControl, edge_flags};
 
 /// Tags of one element, as borrowed `(key, value)` pairs.
 pub type Tags<'a> = [(&'a str, &'a str)];
@@ -531,11 +531,11 @@ pub fn node_blocks_cars(tags: &Tags) -> bool {
 }
 
 /// Restriction kind from a `restriction=` value.
-pub fn restriction_kind(value: &str) -> Option<crate::graph::RestrictionKind> {
+pub fn restriction_kind(value: &str) -> Option<crate::vocab::RestrictionKind> {
     if value.starts_with("no_") {
-        Some(crate::graph::RestrictionKind::No)
+        Some(crate::vocab::RestrictionKind::No)
     } else if value.starts_with("only_") {
-        Some(crate::graph::RestrictionKind::Only)
+        Some(crate::vocab::RestrictionKind::Only)
     } else {
         None
     }

@@ -6,15 +6,17 @@ use std::sync::{Arc, Mutex};
 use rayon::prelude::*;
 
 use crate::geometry::geodesy::haversine_m;
-use crate::geometry::snap::{SnapError, SnapIndex};
+use crate::graph::snap::{SnapError, SnapIndex};
 use crate::graph::{NO_EDGE, RoadGraph, edge_flags};
 use crate::powertrain::{EnergyAccumulator, Powertrain, Vehicle};
 use crate::synth::Driver;
+use crate::vocab::LonLat;
 
 use super::cache::ByteLru;
 use super::cch::query::{CchSpace, SpacePool};
 use super::cch::table::{self, Buckets, PayloadSource, TableMetric};
 use super::cch::{Cch, Metric, alternatives, query};
+use super::costing::{self, CostingFactory, DISTANCE_METRIC, KeyedCosting, TIME_METRIC};
 use super::error::RoutingError;
 use super::reach::ReachSpace;
 use super::score::{DriveMemo, ScoreContext, score_route_with};
@@ -64,10 +66,6 @@ pub struct RouteEngine {
     /// Memory for isochrone and reachability searches, reused across requests.
     reach_spaces: Mutex<Vec<ReachSpace>>,
 }
-
-/// Keys of the pinned metrics.
-const TIME_METRIC: &str = "time";
-const DISTANCE_METRIC: &str = "distance";
 
 impl std::fmt::Debug for RouteEngine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -308,7 +306,7 @@ impl RouteEngine {
         let g = &*self.graph;
         let snaps = self
             .snap
-            .snap_candidates(g, lonlat[1], lonlat[0], radius_m, SNAP_ROADS)
+            .snap_candidates(g, LonLat::from(lonlat), radius_m, SNAP_ROADS)
             .map_err(|e| match e {
                 SnapError::NothingWithin { .. } => RoutingError::NoSegment {
                     index,
@@ -408,17 +406,12 @@ impl RouteEngine {
 
     /// Up to `k` nearest roads to a point (one entry per road, nearest first), within
     /// [`NEAREST_RADIUS_M`].
-    pub fn nearest(
-        &self,
-        lon: f64,
-        lat: f64,
-        k: usize,
-    ) -> Result<Vec<SnappedWaypoint>, RoutingError> {
-        check_coordinate(0, [lon, lat])?;
+    pub fn nearest(&self, at: LonLat, k: usize) -> Result<Vec<SnappedWaypoint>, RoutingError> {
+        check_coordinate(0, at.to_array())?;
         let g = &*self.graph;
         let snaps = self
             .snap
-            .snap_candidates(g, lat, lon, NEAREST_RADIUS_M, k.max(1))
+            .snap_candidates(g, at, NEAREST_RADIUS_M, k.max(1))
             .map_err(|_| RoutingError::NoSegment {
                 index: 0,
                 max_distance_m: NEAREST_RADIUS_M,
@@ -431,7 +424,7 @@ impl RouteEngine {
             })
             .take(k.max(1))
             .map(|s| SnappedWaypoint {
-                input_lonlat: [lon, lat],
+                input_lonlat: at.to_array(),
                 location_lonlat: s.point_lonlat,
                 distance_m: s.distance_m,
                 edge: s.edge,
@@ -627,24 +620,6 @@ impl RouteEngine {
         }
     }
 
-    /// Money per Wh of source energy and per second, for the `cost` objective.
-    fn money_rates(vehicle: &Vehicle, objective: &Objective) -> Option<(f64, f64)> {
-        let Objective::Cost {
-            price_per_kwh,
-            price_per_litre,
-            value_of_time_per_hour,
-        } = *objective
-        else {
-            return None;
-        };
-        let per_wh = match &vehicle.powertrain {
-            // Paid at the wall: AC = DC / charger efficiency.
-            Powertrain::Electric(e) => price_per_kwh / 1000.0 / e.charger_efficiency,
-            Powertrain::Combustion(c) => price_per_litre / c.fuel_energy_wh_per_l,
-        };
-        Some((per_wh, value_of_time_per_hour / 3600.0))
-    }
-
     fn objective_cost(objective: &Objective, r: &ScoredRoute) -> f64 {
         match *objective {
             Objective::Energy => r.energy_wh,
@@ -665,9 +640,32 @@ impl RouteEngine {
     }
 
     /// Ranked routes for `req`: the best by its objective and up to `req.alternatives`
-    /// others, each synthesized and scored (see the README's Routing section).
+    /// others, each synthesized and scored. Snap → cost → search → merge → score → rank.
     pub fn route(&self, req: &RouteRequest) -> Result<RouteResponse, RoutingError> {
         self.check_request(req)?;
+        let snapped = self.snap_waypoints(req)?;
+        let profile_id = profile_key(&req.vehicle, &req.driver)?;
+        let profile = self.profile(&req.vehicle, &req.driver)?;
+        let factory = CostingFactory {
+            graph: &self.graph,
+            turns: &self.turns,
+            profile: &profile,
+            profile_id: &profile_id,
+            policy: req.signals,
+            money: costing::money_rates(&req.vehicle, &req.objective),
+        };
+        let searches = self.customized(factory.all());
+        let objective = costing::objective_kind(&req.objective, factory.money.is_some());
+        let found = self.search_candidates(req, objective, &searches, &snapped)?;
+        let candidates = merge_identical(found);
+        let waypoints: Vec<SnappedWaypoint> = snapped.iter().map(|s| s.waypoint).collect();
+        let scored = self.score_candidates(req, &candidates, &waypoints)?;
+        let routes = rank(&self.graph, req, &candidates, scored);
+        Ok(RouteResponse { routes, waypoints })
+    }
+
+    /// Snaps every waypoint; two consecutive ones at the same place are refused.
+    fn snap_waypoints(&self, req: &RouteRequest) -> Result<Vec<Snapped>, RoutingError> {
         let snapped = self.snap_all(&req.waypoints, req.snap_radius_m, 0)?;
         for (i, pair) in snapped.windows(2).enumerate() {
             let (a, b) = (&pair[0].waypoint, &pair[1].waypoint);
@@ -678,67 +676,52 @@ impl RouteEngine {
                 });
             }
         }
-        let profile_id = profile_key(&req.vehicle, &req.driver)?;
-        let profile = self.profile(&req.vehicle, &req.driver)?;
-        let g = &*self.graph;
-        let time_w = self.time_weighting();
-        let dist_w = DistanceWeighting { graph: g };
-        let energy_w = ProfileWeighting {
-            graph: g,
-            turns: &self.turns,
-            profile: &profile,
-            policy: req.signals,
-            cost: ProfileCost::Energy,
-        };
-        let money = Self::money_rates(&req.vehicle, &req.objective);
-        let money_w = money.map(|(per_wh, per_s)| ProfileWeighting {
-            graph: g,
-            turns: &self.turns,
-            profile: &profile,
-            policy: req.signals,
-            cost: ProfileCost::Money { per_wh, per_s },
-        });
-        let time_m = self.metric(TIME_METRIC, true, &time_w);
-        let dist_m = self.metric(DISTANCE_METRIC, true, &dist_w);
-        let energy_m = self.metric(
-            &format!("energy {profile_id} {:?}", req.signals),
-            false,
-            &energy_w,
-        );
-        let money_m = money_w.as_ref().zip(money).map(|(w, (per_wh, per_s))| {
-            let key = format!("money {profile_id} {:?} {per_wh:e} {per_s:e}", req.signals);
-            self.metric(&key, false, w)
-        });
+        Ok(snapped)
+    }
 
-        let mut found: Vec<(CandidateKind, Vec<EdgePath>)> = Vec::new();
-        // The objective's own search: with alternatives it is the via-node search, whose
-        // first path is that weighting's optimum, so it is not searched twice.
-        let objective_kind = match (&req.objective, &money_w) {
-            (Objective::Time, _) => CandidateKind::Fastest,
-            (Objective::Distance, _) => CandidateKind::Shortest,
-            (Objective::Cost { .. }, Some(_)) => CandidateKind::Cost,
-            _ => CandidateKind::Energy,
+    /// Each costing with its customized metric (cached, customized on first use).
+    fn customized<'a>(
+        &self,
+        costings: Vec<KeyedCosting<'a>>,
+    ) -> Vec<(KeyedCosting<'a>, Arc<Metric>)> {
+        costings
+            .into_iter()
+            .map(|c| {
+                let metric = self.metric(&c.metric_key, c.pinned, &c.costing);
+                (c, metric)
+            })
+            .collect()
+    }
+
+    /// The candidate paths: one per searched kind (per leg), and with alternatives asked
+    /// for on a two-waypoint route, the objective's via-node alternatives instead of its
+    /// single path (the first of them is that path).
+    fn search_candidates(
+        &self,
+        req: &RouteRequest,
+        objective: CandidateKind,
+        searches: &[(KeyedCosting<'_>, Arc<Metric>)],
+        snapped: &[Snapped],
+    ) -> Result<Vec<(CandidateKind, Vec<EdgePath>)>, RoutingError> {
+        let search_of = |kind: CandidateKind| {
+            searches
+                .iter()
+                .find(|(c, _)| c.kind == kind)
+                .map(|(c, m)| (&**m, &c.costing))
         };
-        self.with_space(|space| -> Result<(), RoutingError> {
+        self.with_space(|space| {
+            let mut found: Vec<(CandidateKind, Vec<EdgePath>)> = Vec::new();
             let mut searched_objective = false;
             // Via-node alternatives on the objective's own weights (two waypoints only,
             // as OSRM does).
-            if req.alternatives > 0 && snapped.len() == 2 {
+            if req.alternatives > 0
+                && snapped.len() == 2
+                && let Some(own) = search_of(objective)
+            {
                 // A few spares: scoring may rank some out or find them too similar.
                 let want = req.alternatives + 2;
                 let (s, t) = (&snapped[0].endpoints, &snapped[1].endpoints);
-                let alts = match (objective_kind, &money_w, &money_m) {
-                    (CandidateKind::Fastest, _, _) => {
-                        self.alternatives((&time_m, &time_w), space, s, t, want)
-                    }
-                    (CandidateKind::Shortest, _, _) => {
-                        self.alternatives((&dist_m, &dist_w), space, s, t, want)
-                    }
-                    (CandidateKind::Cost, Some(w), Some(m)) => {
-                        self.alternatives((m, w), space, s, t, want)
-                    }
-                    _ => self.alternatives((&energy_m, &energy_w), space, s, t, want),
-                };
+                let alts = self.alternatives(own, space, s, t, want);
                 if alts.is_empty() {
                     return Err(RoutingError::Unreachable {
                         from_index: 0,
@@ -747,7 +730,7 @@ impl RouteEngine {
                 }
                 for (i, p) in alts.into_iter().enumerate() {
                     let kind = if i == 0 {
-                        objective_kind
+                        objective
                     } else {
                         CandidateKind::Alternative
                     };
@@ -757,52 +740,34 @@ impl RouteEngine {
                 // The energy weights only approximate the synthesized drive, so for the
                 // energy and cost objectives the time metric's alternatives are candidates
                 // too: the scoring, not the weights, decides which saves energy.
-                if objective_kind != CandidateKind::Fastest {
-                    let by_time = self.alternatives((&time_m, &time_w), space, s, t, want);
+                if objective != CandidateKind::Fastest
+                    && let Some(time) = search_of(CandidateKind::Fastest)
+                {
+                    let by_time = self.alternatives(time, space, s, t, want);
                     for p in by_time.into_iter().skip(1) {
                         found.push((CandidateKind::Alternative, vec![p]));
                     }
                 }
             }
-            let skip = |k: CandidateKind| searched_objective && k == objective_kind;
-            if !skip(CandidateKind::Fastest) {
-                let legs = self.legs_under((&time_m, &time_w), &snapped, space)?;
-                found.push((CandidateKind::Fastest, legs));
-            }
-            if !skip(CandidateKind::Shortest) {
-                let legs = self.legs_under((&dist_m, &dist_w), &snapped, space)?;
-                found.push((CandidateKind::Shortest, legs));
-            }
-            if !skip(CandidateKind::Energy) {
-                let legs = self.legs_under((&energy_m, &energy_w), &snapped, space)?;
-                found.push((CandidateKind::Energy, legs));
-            }
-            if let (Some(w), Some(m)) = (&money_w, &money_m)
-                && !skip(CandidateKind::Cost)
-            {
-                let legs = self.legs_under((m, w), &snapped, space)?;
-                found.push((CandidateKind::Cost, legs));
-            }
-            Ok(())
-        })?;
-
-        // Merge identical paths, keeping every kind that found them.
-        let mut candidates: Vec<Candidate> = Vec::new();
-        for (kind, legs) in found {
-            let edges: Vec<u32> = legs.iter().flat_map(|p| p.edges.iter().copied()).collect();
-            match candidates.iter_mut().find(|c| c.edges() == edges) {
-                Some(c) => {
-                    if !c.kinds.contains(&kind) {
-                        c.kinds.push(kind);
-                    }
+            for (c, metric) in searches {
+                if searched_objective && c.kind == objective {
+                    continue;
                 }
-                None => candidates.push(Candidate {
-                    legs,
-                    kinds: vec![kind],
-                }),
+                let legs = self.legs_under((metric, &c.costing), snapped, space)?;
+                found.push((c.kind, legs));
             }
-        }
+            Ok(found)
+        })
+    }
 
+    /// Drives every candidate in simulation and scores it (in parallel; drives shared
+    /// between candidates are synthesized once).
+    fn score_candidates(
+        &self,
+        req: &RouteRequest,
+        candidates: &[Candidate],
+        waypoints: &[SnappedWaypoint],
+    ) -> Result<Vec<ScoredRoute>, RoutingError> {
         let departure_soc = req.departure_soc.unwrap_or(match &req.vehicle.powertrain {
             Powertrain::Electric(e) => e.battery.initial_soc,
             Powertrain::Combustion(_) => 1.0,
@@ -814,9 +779,8 @@ impl RouteEngine {
             Powertrain::Combustion(_) => EnergyAccumulator::new(&req.vehicle),
         }
         .map_err(|e| invalid("vehicle", e.to_string()))?;
-        let waypoints: Vec<SnappedWaypoint> = snapped.iter().map(|s| s.waypoint).collect();
         let ctx = ScoreContext {
-            graph: g,
+            graph: &self.graph,
             vehicle: &req.vehicle,
             driver: &req.driver,
             fresh: &fresh,
@@ -825,83 +789,17 @@ impl RouteEngine {
             include: req.include,
         };
         let memo = DriveMemo::default();
-        let scored: Vec<ScoredRoute> = candidates
+        candidates
             .par_iter()
             .map(|c| {
-                let mut r = score_route_with(&ctx, &c.legs, &waypoints, &memo)?;
+                let mut r = score_route_with(&ctx, &c.legs, waypoints, &memo)?;
                 let mut kinds = c.kinds.clone();
                 kinds.sort();
                 r.kinds = kinds;
                 r.objective_cost = Self::objective_cost(&req.objective, &r);
                 Ok(r)
             })
-            .collect::<Result<_, RoutingError>>()?;
-
-        let fastest = scored
-            .iter()
-            .zip(&candidates)
-            .find(|(_, c)| c.kinds.contains(&CandidateKind::Fastest))
-            .map(|(r, _)| (r.energy_wh, r.duration_s));
-
-        // Rank: a route the battery completes before one it cannot (the least energy
-        // means nothing when the car stops half-way), then the objective, time, distance
-        // and the edge sequence (deterministic).
-        let mut order: Vec<usize> = (0..scored.len()).collect();
-        let edges: Vec<Vec<u32>> = candidates.iter().map(Candidate::edges).collect();
-        let stranded = |r: &ScoredRoute| r.battery.as_ref().is_some_and(|b| !b.feasible);
-        order.sort_by(|&a, &b| {
-            let (ra, rb) = (&scored[a], &scored[b]);
-            stranded(ra)
-                .cmp(&stranded(rb))
-                .then(ra.objective_cost.total_cmp(&rb.objective_cost))
-                .then(ra.duration_s.total_cmp(&rb.duration_s))
-                .then(ra.distance_m.total_cmp(&rb.distance_m))
-                .then(edges[a].cmp(&edges[b]))
-        });
-        let criteria = AlternativeCriteria::default();
-        let best_cost = scored[order[0]].objective_cost;
-        let mut chosen: Vec<usize> = Vec::new();
-        let mut chosen_sets: Vec<HashSet<u32>> = Vec::new();
-        for &i in &order {
-            if chosen.len() > req.alternatives {
-                break;
-            }
-            if let Some(_best) = chosen.first() {
-                if best_cost > 0.0 && scored[i].objective_cost > criteria.max_stretch * best_cost {
-                    continue;
-                }
-                let len = path_length_m(g, &candidates[i].legs).max(1e-9);
-                let too_similar = chosen_sets.iter().any(|set| {
-                    shared_length_m(g, &candidates[i].legs, set) / len > criteria.max_sharing
-                });
-                if too_similar {
-                    continue;
-                }
-            }
-            chosen_sets.push(edges[i].iter().copied().collect());
-            chosen.push(i);
-        }
-        let mut scored: Vec<Option<ScoredRoute>> = scored.into_iter().map(Some).collect();
-        let routes = chosen
-            .into_iter()
-            .filter_map(|i| scored[i].take())
-            .map(|mut r| {
-                if let Some((energy, duration)) = fastest {
-                    let saved = energy - r.energy_wh;
-                    r.savings_vs_fastest = Savings {
-                        energy_wh: saved,
-                        duration_s: duration - r.duration_s,
-                        energy_percent: if energy.abs() > 1e-9 {
-                            100.0 * saved / energy
-                        } else {
-                            0.0
-                        },
-                    };
-                }
-                r
-            })
-            .collect();
-        Ok(RouteResponse { routes, waypoints })
+            .collect()
     }
 
     /// Time, distance and energy from every source to every destination along the
@@ -1029,6 +927,102 @@ impl RouteEngine {
 }
 
 /// The key of a vehicle and driver in the profile and metric caches.
+/// Merges identical paths, keeping every kind that found them.
+fn merge_identical(found: Vec<(CandidateKind, Vec<EdgePath>)>) -> Vec<Candidate> {
+    let mut candidates: Vec<Candidate> = Vec::new();
+    for (kind, legs) in found {
+        let edges: Vec<u32> = legs.iter().flat_map(|p| p.edges.iter().copied()).collect();
+        match candidates.iter_mut().find(|c| c.edges() == edges) {
+            Some(c) => {
+                if !c.kinds.contains(&kind) {
+                    c.kinds.push(kind);
+                }
+            }
+            None => candidates.push(Candidate {
+                legs,
+                kinds: vec![kind],
+            }),
+        }
+    }
+    candidates
+}
+
+/// Ranks the scored candidates, keeps the best and up to `req.alternatives` others that
+/// differ enough, and fills each one's savings against the fastest. A route the battery
+/// completes comes before one it cannot (the least energy means nothing when the car
+/// stops half-way), then the objective, time, distance and the edge sequence
+/// (deterministic).
+fn rank(
+    g: &RoadGraph,
+    req: &RouteRequest,
+    candidates: &[Candidate],
+    scored: Vec<ScoredRoute>,
+) -> Vec<ScoredRoute> {
+    let fastest = scored
+        .iter()
+        .zip(candidates)
+        .find(|(_, c)| c.kinds.contains(&CandidateKind::Fastest))
+        .map(|(r, _)| (r.energy_wh, r.duration_s));
+    let mut order: Vec<usize> = (0..scored.len()).collect();
+    let edges: Vec<Vec<u32>> = candidates.iter().map(Candidate::edges).collect();
+    let stranded = |r: &ScoredRoute| r.battery.as_ref().is_some_and(|b| !b.feasible);
+    order.sort_by(|&a, &b| {
+        let (ra, rb) = (&scored[a], &scored[b]);
+        stranded(ra)
+            .cmp(&stranded(rb))
+            .then(ra.objective_cost.total_cmp(&rb.objective_cost))
+            .then(ra.duration_s.total_cmp(&rb.duration_s))
+            .then(ra.distance_m.total_cmp(&rb.distance_m))
+            .then(edges[a].cmp(&edges[b]))
+    });
+    let Some(&best) = order.first() else {
+        return Vec::new();
+    };
+    let criteria = AlternativeCriteria::default();
+    let best_cost = scored[best].objective_cost;
+    let mut chosen: Vec<usize> = Vec::new();
+    let mut chosen_sets: Vec<HashSet<u32>> = Vec::new();
+    for &i in &order {
+        if chosen.len() > req.alternatives {
+            break;
+        }
+        if !chosen.is_empty() {
+            if best_cost > 0.0 && scored[i].objective_cost > criteria.max_stretch * best_cost {
+                continue;
+            }
+            let len = path_length_m(g, &candidates[i].legs).max(1e-9);
+            let too_similar = chosen_sets.iter().any(|set| {
+                shared_length_m(g, &candidates[i].legs, set) / len > criteria.max_sharing
+            });
+            if too_similar {
+                continue;
+            }
+        }
+        chosen_sets.push(edges[i].iter().copied().collect());
+        chosen.push(i);
+    }
+    let mut scored: Vec<Option<ScoredRoute>> = scored.into_iter().map(Some).collect();
+    chosen
+        .into_iter()
+        .filter_map(|i| scored[i].take())
+        .map(|mut r| {
+            if let Some((energy, duration)) = fastest {
+                let saved = energy - r.energy_wh;
+                r.savings_vs_fastest = Savings {
+                    energy_wh: saved,
+                    duration_s: duration - r.duration_s,
+                    energy_percent: if energy.abs() > 1e-9 {
+                        100.0 * saved / energy
+                    } else {
+                        0.0
+                    },
+                };
+            }
+            r
+        })
+        .collect()
+}
+
 fn profile_key(vehicle: &Vehicle, driver: &Driver) -> Result<String, RoutingError> {
     serde_json::to_string(&(vehicle, driver)).map_err(|e| invalid("vehicle", e.to_string()))
 }

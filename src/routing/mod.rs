@@ -14,6 +14,7 @@
 pub mod battery;
 pub mod cache;
 pub mod cch;
+pub mod costing;
 pub mod engine;
 pub mod error;
 pub mod isochrone;

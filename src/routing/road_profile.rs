@@ -95,7 +95,7 @@ fn height_at(vertices: &[(f64, Option<f64>)], offset_m: f64) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::geometry::geodesy::LocalProjection;
-    use crate::geometry::snap::tests::graph_from;
+    use crate::graph::snap::tests::graph_from;
 
     #[test]
     fn heights_and_limits_follow_the_route_with_cut_ends() {

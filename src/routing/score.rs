@@ -23,7 +23,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::geometry::geodesy::haversine_m;
+use crate::geometry::geodesy::{Plane, haversine_m, point_along};
 use crate::geometry::turns::turn_between;
 use crate::graph::chains::continuation;
 use crate::graph::{RoadGraph, StopControl, edge_flags};
@@ -383,7 +383,7 @@ fn lay_out(graph: &RoadGraph, legs: &[EdgePath]) -> (Vec<Vec<Section>>, Vec<f64>
                         angle_deg: angle,
                         speed_mps: None,
                     },
-                    lonlat: point_at(shape, off),
+                    lonlat: point_along(shape, off, Plane::LonLat).map_or(shape[0], |(p, _)| p),
                     signed_angle_deg: signed,
                     source: CornerSource::Curve,
                     arc_m: f64::from(c.arc_length_m),
@@ -416,13 +416,6 @@ fn lay_out(graph: &RoadGraph, legs: &[EdgePath]) -> (Vec<Vec<Section>>, Vec<f64>
         all.push(sections);
     }
     (all, leg_lengths)
-}
-
-fn point_at(shape: &[[f64; 2]], at_m: f64) -> [f64; 2] {
-    cut_shape(shape, at_m, at_m + 1e-6)
-        .first()
-        .copied()
-        .unwrap_or(shape[0])
 }
 
 /// Additive figures of a drive (or a mix of drives).

@@ -29,9 +29,9 @@
 
 use std::collections::HashMap;
 
-use crate::geometry::geodesy::LocalProjection;
+use crate::geometry::geodesy::{LocalProjection, Plane, point_along};
 use crate::geometry::turns::{
-    CORNER_TANGENT_MAX_M, HEADING_LOOK_M, MIN_TURN_RADIUS_M, STRAIGHT_RADIUS_M, point_along,
+    CORNER_TANGENT_MAX_M, HEADING_LOOK_M, MIN_TURN_RADIUS_M, STRAIGHT_RADIUS_M,
 };
 use crate::graph::{NO_EDGE, RoadGraph, StopControl, edge_flags};
 use crate::powertrain::{EnergyAccumulator, Powertrain, SimResult, Vehicle};
@@ -120,12 +120,12 @@ impl TurnTable {
             if let (Some(&head), Some(&tail)) = (shape.last(), shape.first()) {
                 let proj = LocalProjection::new(head);
                 let back: Vec<[f64; 2]> = shape.iter().rev().map(|&p| proj.to_local(p)).collect();
-                if let Some((p, len)) = point_along(&back, HEADING_LOOK_M) {
+                if let Some((p, len)) = point_along(&back, HEADING_LOOK_M, Plane::LocalMetres) {
                     exit[e as usize] = ((back[0][1] - p[1]).atan2(back[0][0] - p[0]), len);
                 }
                 let proj = LocalProjection::new(tail);
                 let ahead: Vec<[f64; 2]> = shape.iter().map(|&p| proj.to_local(p)).collect();
-                if let Some((p, len)) = point_along(&ahead, HEADING_LOOK_M) {
+                if let Some((p, len)) = point_along(&ahead, HEADING_LOOK_M, Plane::LocalMetres) {
                     entry[e as usize] = ((p[1] - ahead[0][1]).atan2(p[0] - ahead[0][0]), len);
                 }
             }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use crate::common::{MALTA_PAIRS, malta_engine};
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::cch::query::{CchSpace, shortest_path};
 use ecoroute::routing::cch::{Cch, Metric};

@@ -18,7 +18,7 @@ use axum::body::Body;
 use axum::http::{HeaderMap, Request, StatusCode, header};
 use ecoroute::api::{AppState, Limits, app};
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, BuildSummary, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, BuildSummary, NoProgress, build_from_file};
 use ecoroute::jobs::JobExecutor;
 use ecoroute::powertrain::{Vehicle, presets};
 use ecoroute::routing::RouteEngine;

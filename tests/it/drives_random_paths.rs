@@ -6,7 +6,7 @@
 use std::sync::OnceLock;
 
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::{EnergyAccumulator, presets};
 use ecoroute::routing::score::{ScoreContext, score_route};
 use ecoroute::routing::search::EdgePath;

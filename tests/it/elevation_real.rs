@@ -6,7 +6,7 @@ use std::sync::{Arc, OnceLock};
 
 use ecoroute::elevation::SrtmTiles;
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, BuildSummary, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, BuildSummary, NoProgress, build_from_file};
 use ecoroute::powertrain::{EnergyAccumulator, presets};
 use ecoroute::routing::score::{ScoreContext, score_route};
 use ecoroute::routing::search::EdgePath;
@@ -94,9 +94,8 @@ fn score_on(
 fn the_zipped_andorra_tile_gives_andorra_la_vella_its_height() {
     let tiles = SrtmTiles::open_dir(shared("dem")).expect("the shared tiles (zipped)");
     assert_eq!(tiles.len(), 2);
-    let [lon, lat] = ANDORRA_LA_VELLA;
     let h = tiles
-        .height_m(lat, lon)
+        .height_m(ANDORRA_LA_VELLA.into())
         .expect("a height at Andorra la Vella");
     println!("Andorra la Vella: {h:.1} m (1023 m)");
     assert!((h - 1023.0).abs() < 30.0, "{h}");

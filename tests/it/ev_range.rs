@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::common::*;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::isochrone::{Budget, IsochroneRequest, IsochroneResponse, capacity_wh};
 use ecoroute::routing::reach::{ReachLimits, ReachMetric, ReachSpace, reach};

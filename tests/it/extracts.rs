@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::graph::io::GraphMeta;
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 
 const OSM_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/osm");
 

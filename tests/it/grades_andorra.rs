@@ -10,8 +10,8 @@ use std::sync::Arc;
 
 use ecoroute::elevation::segment_grades;
 use ecoroute::geometry::geodesy::haversine_m;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::graph::{NO_EDGE, RoadClass, RoadGraph};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::{RouteEngine, RouteRequest};
 use ecoroute::synth::drivers;

@@ -11,7 +11,7 @@ use axum::http::{Request, StatusCode, header};
 use ecoroute::api::map::MapConfig;
 use ecoroute::api::{AppState, Limits};
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use serde_json::{Value, json};
 
 use common::{call, get, post_json};

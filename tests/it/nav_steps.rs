@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use ecoroute::graph::RoadGraph;
-use ecoroute::graph::build::{BuildOptions, build_from_xml};
+use ecoroute::ingest::{BuildOptions, build_from_xml};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::steps::{RouteStep, StepRequest, route_steps};
 use ecoroute::routing::{Include, Objective, RouteEngine, RouteRequest};

@@ -276,7 +276,7 @@ fn matrix_matches_routes_and_nearest_finds_roads() {
         let d = m.distances_m[0][1].expect("reachable");
         assert!((f.distance_m - d).abs() < 1.0, "{} vs {d}", f.distance_m);
     }
-    let near = e.nearest(points[0][0], points[0][1], 2).expect("nearest");
+    let near = e.nearest(points[0].into(), 2).expect("nearest");
     assert!(!near.is_empty() && near.len() <= 2);
     assert!(near[0].distance_m < 25.0);
 }

@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use crate::common::{TOWN, TOWN_LAT0, TOWN_LON0, town};
-use ecoroute::graph::build::{BuildOptions, BuildSummary, build_from_xml};
 use ecoroute::graph::io::GraphMeta;
 use ecoroute::graph::{NO_EDGE, RoadClass, RoadGraph, Side, StopControl, edge_flags};
+use ecoroute::ingest::{BuildOptions, BuildSummary, build_from_xml};
 
 fn build() -> (RoadGraph, BuildSummary) {
     build_from_xml(Path::new(TOWN), &BuildOptions::default()).expect("town builds")
@@ -338,12 +338,12 @@ fn synthetic_srtm_tiles_give_the_expected_grades() {
     let h = g.edge_elevation_m(east).unwrap();
     assert!((h[0] - 200.0).abs() < 1.0, "{h:?}");
     assert!((h[h.len() - 1] - 240.0).abs() < 1.0, "{h:?}");
-    for step in ecoroute::elevation::edge_grade_profile(&g, east) {
+    for step in ecoroute::graph::grades::edge_grade_profile(&g, east) {
         assert!((step.grade - 0.04).abs() < 0.002, "{step:?}");
     }
     // The way back runs downhill; a north-south street is flat.
     let west = g.edge_reverse[east as usize];
-    for step in ecoroute::elevation::edge_grade_profile(&g, west) {
+    for step in ecoroute::graph::grades::edge_grade_profile(&g, west) {
         assert!((step.grade + 0.04).abs() < 0.002, "{step:?}");
     }
     let a = node_at(&g, 0.0, 0.0);
@@ -351,7 +351,7 @@ fn synthetic_srtm_tiles_give_the_expected_grades() {
         .out_edges(a)
         .find(|&e| g.edge_head[e as usize] == n1)
         .unwrap();
-    for step in ecoroute::elevation::edge_grade_profile(&g, north) {
+    for step in ecoroute::graph::grades::edge_grade_profile(&g, north) {
         assert!(step.grade.abs() < 0.002, "{step:?}");
     }
     // Without tiles, no heights (grade 0 everywhere).

@@ -10,7 +10,7 @@ use crate::api::coords::check_lonlat;
 use crate::api::error::{ApiError, ErrorBody};
 use crate::api::extract::ApiQuery;
 use crate::api::state::{AppState, InFlightPermit};
-use crate::geometry::geodesy::haversine_m;
+use crate::geometry::geodesy::{Plane, point_along};
 use crate::graph::{NO_EDGE, RoadGraph, Side, StopControl};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
@@ -139,23 +139,6 @@ fn inside(bbox: [f64; 4], [lon, lat]: [f64; 2]) -> bool {
     lon >= bbox[0] && lon <= bbox[2] && lat >= bbox[1] && lat <= bbox[3]
 }
 
-/// The point `offset_m` along a polyline (clamped to its ends).
-fn point_along(shape: &[[f64; 2]], offset_m: f64) -> [f64; 2] {
-    let mut remaining = offset_m.max(0.0);
-    for pair in shape.windows(2) {
-        let length = haversine_m(pair[0], pair[1]);
-        if remaining <= length && length > 0.0 {
-            let t = remaining / length;
-            return [
-                pair[0][0] + t * (pair[1][0] - pair[0][0]),
-                pair[0][1] + t * (pair[1][1] - pair[0][1]),
-            ];
-        }
-        remaining -= length;
-    }
-    shape.last().copied().unwrap_or([0.0, 0.0])
-}
-
 fn collect(
     graph: &RoadGraph,
     bbox: [f64; 4],
@@ -175,7 +158,8 @@ fn collect(
                 }
                 let shape = graph.edge_shape(edge);
                 for curve in graph.edge_curves(edge) {
-                    let at = point_along(shape, f64::from(curve.offset_m));
+                    let at = point_along(shape, f64::from(curve.offset_m), Plane::LonLat)
+                        .map_or(shape[0], |(p, _)| p);
                     if !inside(bbox, at) {
                         continue;
                     }
@@ -271,14 +255,5 @@ mod tests {
         ] {
             assert!(parse_bbox(bad).is_err(), "{bad}");
         }
-    }
-
-    #[test]
-    fn point_along_interpolates_and_clamps() {
-        let shape = [[0.0, 0.0], [0.001, 0.0]];
-        let length = haversine_m(shape[0], shape[1]);
-        let mid = point_along(&shape, length / 2.0);
-        assert!((mid[0] - 0.0005).abs() < 1e-9);
-        assert_eq!(point_along(&shape, length * 3.0), shape[1]);
     }
 }

@@ -9,6 +9,7 @@ use super::params::{invalid_options, invalid_query, parse_usize, split_query};
 use super::shapes::{OsrmNearestResponse, OsrmNearestWaypoint, round_lonlat};
 use crate::api::error::{ApiError, ErrorBody};
 use crate::api::state::{AppState, Caller, InFlightPermit};
+use crate::vocab::LonLat;
 
 /// Most segments one `/nearest` answer lists.
 pub const MAX_NUMBER: usize = 100;
@@ -71,7 +72,7 @@ async fn nearest(
     let waypoints = state
         .run_blocking(permit, move || {
             let graph = engine.graph();
-            engine.nearest(lon, lat, number).map(|snaps| {
+            engine.nearest(LonLat::new(lon, lat), number).map(|snaps| {
                 snaps
                     .iter()
                     .map(|s| {

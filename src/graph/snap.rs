@@ -18,6 +18,7 @@ use thiserror::Error;
 
 use crate::geometry::geodesy::{EARTH_RADIUS_M, LocalProjection, haversine_m};
 use crate::graph::{NO_EDGE, RoadGraph};
+use crate::vocab::LonLat;
 
 /// Where a coordinate lands on the graph.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,12 +40,8 @@ pub enum SnapError {
     InvalidCoordinate { lat: f64, lon: f64 },
     #[error("invalid max_distance_m {0}: must be a positive finite number of metres")]
     InvalidMaxDistance(f64),
-    #[error("no road within {max_distance_m} m of lat={lat}, lon={lon}")]
-    NothingWithin {
-        lat: f64,
-        lon: f64,
-        max_distance_m: f64,
-    },
+    #[error("no road within {max_distance_m} m of lat={lat}, lon={lon}", lat = .at.lat, lon = .at.lon)]
+    NothingWithin { at: LonLat, max_distance_m: f64 },
 }
 
 /// One indexed segment: the edge and the index of the segment's first shape point within
@@ -117,18 +114,13 @@ impl SnapIndex {
     pub fn snap(
         &self,
         graph: &RoadGraph,
-        lat: f64,
-        lon: f64,
+        at: LonLat,
         max_distance_m: f64,
     ) -> Result<Snap, SnapError> {
-        self.nearest_segments(graph, lat, lon, max_distance_m, 1)?
+        self.nearest_segments(graph, at, max_distance_m, 1)?
             .into_iter()
             .next()
-            .ok_or(SnapError::NothingWithin {
-                lat,
-                lon,
-                max_distance_m,
-            })
+            .ok_or(SnapError::NothingWithin { at, max_distance_m })
     }
 
     /// Up to `max_roads` nearest distinct roads within `max_distance_m`, nearest first,
@@ -137,18 +129,13 @@ impl SnapIndex {
     pub fn snap_candidates(
         &self,
         graph: &RoadGraph,
-        lat: f64,
-        lon: f64,
+        at: LonLat,
         max_distance_m: f64,
         max_roads: usize,
     ) -> Result<Vec<Snap>, SnapError> {
-        let nearest = self.nearest_segments(graph, lat, lon, max_distance_m, max_roads)?;
+        let nearest = self.nearest_segments(graph, at, max_distance_m, max_roads)?;
         if nearest.is_empty() {
-            return Err(SnapError::NothingWithin {
-                lat,
-                lon,
-                max_distance_m,
-            });
+            return Err(SnapError::NothingWithin { at, max_distance_m });
         }
         let mut out = Vec::with_capacity(nearest.len() * 2);
         for snap in nearest {
@@ -172,18 +159,13 @@ impl SnapIndex {
     pub fn nearest(
         &self,
         graph: &RoadGraph,
-        lat: f64,
-        lon: f64,
+        at: LonLat,
         max_distance_m: f64,
         k: usize,
     ) -> Result<Vec<Snap>, SnapError> {
-        let nearest = self.nearest_segments(graph, lat, lon, max_distance_m, k)?;
+        let nearest = self.nearest_segments(graph, at, max_distance_m, k)?;
         if nearest.is_empty() {
-            return Err(SnapError::NothingWithin {
-                lat,
-                lon,
-                max_distance_m,
-            });
+            return Err(SnapError::NothingWithin { at, max_distance_m });
         }
         Ok(nearest)
     }
@@ -195,11 +177,11 @@ impl SnapIndex {
     fn nearest_segments(
         &self,
         graph: &RoadGraph,
-        lat: f64,
-        lon: f64,
+        at: LonLat,
         max_distance_m: f64,
         max_roads: usize,
     ) -> Result<Vec<Snap>, SnapError> {
+        let LonLat { lon, lat } = at;
         if !lat.is_finite() || !lon.is_finite() || lat.abs() > 90.0 || lon.abs() > 180.0 {
             return Err(SnapError::InvalidCoordinate { lat, lon });
         }
@@ -418,7 +400,7 @@ pub(crate) mod tests {
         let road_len = haversine_m(g.node_lonlat[0], g.node_lonlat[1]);
         let query = proj.to_lonlat([road_len / 3.0, 20.0]);
         let snap = index
-            .snap(&g, query[1], query[0], 50.0)
+            .snap(&g, LonLat::from(query), 50.0)
             .unwrap_or_else(|e| panic!("{e}"));
         let e = snap.edge as usize;
         let forward = g.edge_tail[e] == 0 && g.edge_head[e] == 1;
@@ -445,7 +427,7 @@ pub(crate) mod tests {
         let proj = LocalProjection::new(g.node_lonlat[1]);
         let query = proj.to_lonlat([5.0, 30.0]);
         let snaps = index
-            .snap_candidates(&g, query[1], query[0], 100.0, 2)
+            .snap_candidates(&g, LonLat::from(query), 100.0, 2)
             .unwrap_or_else(|e| panic!("{e}"));
         let first = snaps[0];
         assert!((first.distance_m - 5.0).abs() < 0.05, "{snaps:?}");
@@ -471,7 +453,7 @@ pub(crate) mod tests {
         let proj = LocalProjection::new(g.node_lonlat[3]);
         let query = proj.to_lonlat([40.0, 3.0]);
         let snaps = index
-            .snap_candidates(&g, query[1], query[0], 10.0, 1)
+            .snap_candidates(&g, LonLat::from(query), 10.0, 1)
             .unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(snaps.len(), 1);
         let e = snaps[0].edge as usize;
@@ -484,7 +466,7 @@ pub(crate) mod tests {
         let g = sample_graph();
         let index = SnapIndex::new(&g);
         assert!(matches!(
-            index.snap(&g, 36.0, 14.6, 100.0),
+            index.snap(&g, LonLat::new(14.6, 36.0), 100.0),
             Err(SnapError::NothingWithin { .. })
         ));
         for (lat, lon) in [
@@ -494,20 +476,20 @@ pub(crate) mod tests {
             (35.9, -181.0),
         ] {
             assert!(matches!(
-                index.snap(&g, lat, lon, 100.0),
+                index.snap(&g, LonLat::new(lon, lat), 100.0),
                 Err(SnapError::InvalidCoordinate { .. })
             ));
         }
         for max in [0.0, -1.0, f64::NAN] {
             assert!(matches!(
-                index.snap(&g, 35.9, 14.5, max),
+                index.snap(&g, LonLat::new(14.5, 35.9), max),
                 Err(SnapError::InvalidMaxDistance(_))
             ));
         }
         let empty = RoadGraph::default();
         let empty_index = SnapIndex::new(&empty);
         assert!(matches!(
-            empty_index.snap(&empty, 35.9, 14.5, 100.0),
+            empty_index.snap(&empty, LonLat::new(14.5, 35.9), 100.0),
             Err(SnapError::NothingWithin { .. })
         ));
     }
@@ -536,7 +518,7 @@ pub(crate) mod tests {
                     brute = brute.min((a[0] + t * dx).hypot(a[1] + t * dy));
                 }
             }
-            match index.snap(&g, lat, lon, 60.0) {
+            match index.snap(&g, LonLat::new(lon, lat), 60.0) {
                 Ok(s) => assert!((s.distance_m - brute).abs() < 1e-6, "{s:?} vs {brute}"),
                 Err(_) => assert!(brute > 60.0, "missed a road {brute} m away"),
             }
@@ -578,7 +560,7 @@ pub(crate) mod tests {
             }
             brute.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             brute.truncate(3);
-            match index.nearest(&g, lat, lon, 150.0, 3) {
+            match index.nearest(&g, LonLat::new(lon, lat), 150.0, 3) {
                 Ok(found) => {
                     assert_eq!(found.len(), brute.len());
                     for (f, b) in found.iter().zip(&brute) {
