@@ -1,23 +1,22 @@
 //! ecoroute: eco-routing from first principles.
 //!
-//! The modules follow the data flow: OpenStreetMap ingest ([`osm`]) builds the road
-//! [`graph`], with curve and turn [`geometry`] and optional [`elevation`]; [`routing`]
-//! finds candidate paths, [`synth`] turns each into a drive (speed against time) and
-//! [`powertrain`] scores that drive in energy. [`api`], [`store`] and [`jobs`] serve it;
-//! [`cli`] is the command line.
+//! A workspace of three crates, each importing only the ones below it:
+//! - `ecoroute-physics`: [`synth`] turns a road into a drive (speed against time) and
+//!   [`powertrain`] scores that drive in energy. No I/O, nothing of HTTP or OSM.
+//! - `ecoroute-core`: the shared [`vocab`], OpenStreetMap reading ([`osm`]), curve and
+//!   turn [`geometry`], [`elevation`], the road [`graph`], the [`ingest`] that builds it,
+//!   and [`routing`] (candidate paths, synthesized drives, ranking).
+//! - this crate: the service — [`api`] (HTTP), [`store`] (persistence), [`jobs`] (fleet
+//!   jobs) — and the command line ([`cli`]).
 //!
-//! `synth` and `powertrain` are pure physics: no I/O, nothing of HTTP or OSM.
+//! The core's modules are re-exported here, so `ecoroute::routing` names the same module
+//! as `ecoroute_core::routing`.
+
+pub use ecoroute_core::{
+    elevation, geometry, graph, ingest, osm, powertrain, routing, synth, vocab,
+};
 
 pub mod api;
 pub mod cli;
-pub mod elevation;
-pub mod geometry;
-pub mod graph;
-pub mod ingest;
 pub mod jobs;
-pub mod osm;
-pub mod powertrain;
-pub mod routing;
 pub mod store;
-pub mod synth;
-pub mod vocab;

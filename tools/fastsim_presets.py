@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Derive ecoroute presets (src/powertrain/presets.rs) from FASTSim 2.1.5 vehicle files.
+"""Derive ecoroute presets (crates/physics/src/powertrain/presets.rs) from FASTSim 2.1.5 vehicle files.
 
     python3 -m venv /tmp/fsvenv && /tmp/fsvenv/bin/pip install fastsim==2.1.5   # Python 3.11
     /tmp/fsvenv/bin/python tools/fastsim_presets.py
