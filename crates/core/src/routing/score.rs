@@ -575,12 +575,14 @@ fn memo_drive(
     if let Some(score) = lock().get(&key) {
         return Ok(std::sync::Arc::clone(score));
     }
-    let score = std::sync::Arc::new(drive_drive(ctx, drive)?);
+    let score = std::sync::Arc::new(synthesize_and_score(ctx, drive)?);
     lock().insert(key, std::sync::Arc::clone(&score));
     Ok(score)
 }
 
-fn drive_drive(ctx: &ScoreContext<'_>, drive: &Drive) -> Result<DriveScore, RoutingError> {
+/// Synthesizes the drive (stopping and, under `signals: expected`, passing) and steps each
+/// plan through the powertrain.
+fn synthesize_and_score(ctx: &ScoreContext<'_>, drive: &Drive) -> Result<DriveScore, RoutingError> {
     let options = StepOptions::default();
     let marks_m: Vec<f64> = if ctx.include.steps {
         drive.edge_ends.iter().map(|&(_, s)| s).collect()
