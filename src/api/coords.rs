@@ -2,27 +2,25 @@
 
 use super::error::{ApiError, ErrorCode};
 use super::polyline;
+use crate::vocab::{CoordinateProblem, LonLat};
 
 /// Checks that a `[lon, lat]` pair is finite and in range; `what` names it in the error
 /// (e.g. `origin`, `vias[2]`, `coordinate 3`).
 pub fn check_lonlat(what: &str, lonlat: [f64; 2]) -> Result<[f64; 2], ApiError> {
     let [lon, lat] = lonlat;
-    if !lon.is_finite() || !lat.is_finite() {
-        return Err(ApiError::invalid_coordinate(format!(
-            "{what}: coordinates must be finite numbers, got [{lon}, {lat}]"
-        )));
-    }
-    if !(-180.0..=180.0).contains(&lon) {
-        return Err(ApiError::invalid_coordinate(format!(
-            "{what}: longitude {lon} is outside [-180, 180] (coordinates are [lon, lat])"
-        )));
-    }
-    if !(-90.0..=90.0).contains(&lat) {
-        return Err(ApiError::invalid_coordinate(format!(
-            "{what}: latitude {lat} is outside [-90, 90] (coordinates are [lon, lat])"
-        )));
-    }
-    Ok(lonlat)
+    let message = match LonLat::from(lonlat).problem() {
+        None => return Ok(lonlat),
+        Some(CoordinateProblem::NotFinite) => {
+            format!("{what}: coordinates must be finite numbers, got [{lon}, {lat}]")
+        }
+        Some(CoordinateProblem::Longitude) => {
+            format!("{what}: longitude {lon} is outside [-180, 180] (coordinates are [lon, lat])")
+        }
+        Some(CoordinateProblem::Latitude) => {
+            format!("{what}: latitude {lat} is outside [-90, 90] (coordinates are [lon, lat])")
+        }
+    };
+    Err(ApiError::invalid_coordinate(message))
 }
 
 /// The error osrm-routed gives for a path it cannot read.

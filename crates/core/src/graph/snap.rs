@@ -182,7 +182,7 @@ impl SnapIndex {
         max_roads: usize,
     ) -> Result<Vec<Snap>, SnapError> {
         let LonLat { lon, lat } = at;
-        if !lat.is_finite() || !lon.is_finite() || lat.abs() > 90.0 || lon.abs() > 180.0 {
+        if !at.is_valid() {
             return Err(SnapError::InvalidCoordinate { lat, lon });
         }
         if !max_distance_m.is_finite() || max_distance_m <= 0.0 {

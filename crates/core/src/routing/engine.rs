@@ -132,21 +132,12 @@ fn invalid(field: &'static str, reason: impl Into<String>) -> RoutingError {
 }
 
 fn check_coordinate(index: usize, [lon, lat]: [f64; 2]) -> Result<(), RoutingError> {
-    let reason = if !lon.is_finite() || !lat.is_finite() {
-        Some("not a finite number")
-    } else if !(-180.0..=180.0).contains(&lon) {
-        Some("longitude outside [-180, 180]")
-    } else if !(-90.0..=90.0).contains(&lat) {
-        Some("latitude outside [-90, 90]")
-    } else {
-        None
-    };
-    match reason {
-        Some(reason) => Err(RoutingError::InvalidCoordinate {
+    match LonLat::new(lon, lat).problem() {
+        Some(problem) => Err(RoutingError::InvalidCoordinate {
             index,
             lon,
             lat,
-            reason,
+            reason: problem.reason(),
         }),
         None => Ok(()),
     }

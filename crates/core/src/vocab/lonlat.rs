@@ -19,15 +19,46 @@ impl LonLat {
 
     /// Finite, latitude within ±90° and longitude within ±180°.
     pub fn is_valid(self) -> bool {
-        self.lon.is_finite()
-            && self.lat.is_finite()
-            && (-90.0..=90.0).contains(&self.lat)
-            && (-180.0..=180.0).contains(&self.lon)
+        self.problem().is_none()
+    }
+
+    /// What is wrong with the position, if anything: the one rule every layer checks
+    /// coordinates by (each says it in its own words).
+    pub fn problem(self) -> Option<CoordinateProblem> {
+        if !self.lon.is_finite() || !self.lat.is_finite() {
+            Some(CoordinateProblem::NotFinite)
+        } else if !(-180.0..=180.0).contains(&self.lon) {
+            Some(CoordinateProblem::Longitude)
+        } else if !(-90.0..=90.0).contains(&self.lat) {
+            Some(CoordinateProblem::Latitude)
+        } else {
+            None
+        }
     }
 
     /// `[lon, lat]`, the layout of the graph's coordinate arrays.
     pub const fn to_array(self) -> [f64; 2] {
         [self.lon, self.lat]
+    }
+}
+
+/// Why a position is not one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CoordinateProblem {
+    NotFinite,
+    /// Longitude outside [-180, 180].
+    Longitude,
+    /// Latitude outside [-90, 90].
+    Latitude,
+}
+
+impl CoordinateProblem {
+    pub fn reason(self) -> &'static str {
+        match self {
+            CoordinateProblem::NotFinite => "not a finite number",
+            CoordinateProblem::Longitude => "longitude outside [-180, 180]",
+            CoordinateProblem::Latitude => "latitude outside [-90, 90]",
+        }
     }
 }
 

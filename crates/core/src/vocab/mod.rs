@@ -6,5 +6,5 @@
 mod lonlat;
 mod road;
 
-pub use lonlat::LonLat;
+pub use lonlat::{CoordinateProblem, LonLat};
 pub use road::{EdgeCurve, NO_EDGE, RestrictionKind, RoadClass, Side, StopControl, edge_flags};
