@@ -1441,6 +1441,131 @@ components:
             format: double
           description: 'Yaw rate, when no lateral acceleration was recorded: a_lat = v·ω.'
       additionalProperties: false
+    ChargingSpec:
+      type: object
+      description: Charging options of a route request.
+      required:
+      - min_soc
+      properties:
+        max_power_kw:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: A cap on the charging power, kW (the station's and the car's limits apply too).
+        min_soc:
+          type: number
+          format: double
+          description: The state of charge to keep at every stop and at the destination, in [0, 1).
+        target_soc:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: What a stop charges to at most, above `min_soc` (default 0.8).
+      additionalProperties: false
+    ChargingStation:
+      type: object
+      description: A charging station.
+      required:
+      - id
+      - name
+      - operator
+      - location
+      - road_location
+      - power_kw
+      - power_tagged
+      properties:
+        id:
+          type: string
+          description: '`node/<id>` or `way/<id>` (the OSM extract), `geojson:<id>` (a stations file).'
+        location:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Where the station is mapped.
+        name:
+          type: string
+        operator:
+          type: string
+        power_kw:
+          type: number
+          format: double
+          description: 'The power planned with, kW: the most any socket gives, or 11 kW when untagged.'
+        power_tagged:
+          type: boolean
+          description: 'Whether the power is tagged (false: the 11 kW assumption).'
+        road_location:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Where the route stops for it on the road.
+    ChargingStop:
+      type: object
+      description: A planned charging stop.
+      required:
+      - station
+      - at_m
+      - arrival_soc
+      - departure_soc
+      - energy_charged_wh
+      - charging_time_s
+      properties:
+        arrival_soc:
+          type: number
+          format: double
+        at_m:
+          type: number
+          format: double
+          description: Metres from the route's start.
+        charging_time_s:
+          type: number
+          format: double
+        departure_soc:
+          type: number
+          format: double
+        energy_charged_wh:
+          type: number
+          format: double
+          description: DC energy into the battery.
+        station:
+          $ref: '#/components/schemas/ChargingStation'
+    ChargingSummary:
+      type: object
+      description: What charging did on a route.
+      required:
+      - charging_time_s
+      - driving_time_s
+      - stations_considered
+      - replanned
+      - below_min_soc
+      properties:
+        below_min_soc:
+          type: boolean
+          description: The driven charge still dips below `min_soc` at a stop or the destination.
+        charging_time_s:
+          type: number
+          format: double
+          description: Included in the route's `duration_s`.
+        driving_time_s:
+          type: number
+          format: double
+        reason:
+          type:
+          - string
+          - 'null'
+          description: Why no plan keeps the battery above `min_soc` (the route is then the ordinary one).
+        replanned:
+          type: boolean
+          description: |-
+            The synthesized drive used more energy than planned, so the plan was made again
+            with the leg energies scaled up.
+        stations_considered:
+          type: integer
+          format: int64
+          minimum: 0
     CheckResult:
       type: object
       required:
@@ -2998,6 +3123,17 @@ components:
             format: double
           propertyNames:
             type: string
+        charging:
+          oneOf:
+          - $ref: '#/components/schemas/ChargingSummary'
+          - type: 'null'
+        charging_stops:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/ChargingStop'
+          description: 'With `charging`: the stops, in order (empty when none is needed or no plan exists).'
         corner_energy_wh:
           type:
           - number
@@ -3140,6 +3276,13 @@ components:
           format: int32
           description: Alternatives wanted besides the best route.
           minimum: 0
+        charging:
+          oneOf:
+          - $ref: '#/components/schemas/ChargingSpec'
+            description: |-
+              Plan the charging stops the trip needs (battery cars): one route, least total time
+              (driving plus charging), with `charging_stops`.
+          - type: 'null'
         departure_soc:
           type:
           - number

@@ -19,7 +19,7 @@ fn town_with_stations() -> AppState {
     let mut graph: RoadGraph = (*town_graph()).clone();
     let stations = read_geojson(Path::new(TOWN_STATIONS)).expect("the fixture stations read");
     let added = graph.add_charging_stations(&stations);
-    assert_eq!((added.found, added.kept), (3, 3), "{added:?}");
+    assert_eq!((added.found, added.kept), (4, 4), "{added:?}");
     AppState::new(Arc::new(graph), Limits::default(), "fixture with stations")
         .expect("routing prepares")
 }
@@ -35,12 +35,11 @@ async fn route(state: &AppState, body: &Value) -> Value {
     answer.json()
 }
 
-/// The energy of the plain A → D route from a full battery.
+/// The energy of the least-energy A → D route from a full battery.
 async fn energy_a_to_d(state: &AppState) -> f64 {
     let v = route(
         state,
-        &json!({"origin": a(), "destination": town(2800.0, -300.0), "objective": "time",
-                "departure_soc": 1.0}),
+        &json!({"origin": a(), "destination": town(2800.0, -300.0), "departure_soc": 1.0}),
     )
     .await;
     v["routes"][0]["energy_wh"].as_f64().expect("energy")
@@ -51,9 +50,9 @@ async fn town_route_longer_than_the_charge_stops_at_a_station() {
     let with = town_with_stations();
     let energy = energy_a_to_d(&with).await;
     let capacity = 16_500.0;
-    let min_soc = 0.02;
-    // The battery holds 60 % of what the trip needs above the floor.
-    let departure = min_soc + 0.6 * energy / capacity;
+    let min_soc = 0.005;
+    // The battery holds 85 % of what the least-energy trip needs: no route makes it.
+    let departure = 0.85 * energy / capacity;
     let body = json!({
         "origin": a(), "destination": town(2800.0, -300.0),
         "departure_soc": departure,
@@ -195,11 +194,11 @@ fn station_files_with_bad_features_are_refused_by_the_cli() {
     );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.contains("charging stations 3: 3 on the roads"),
+        text.contains("charging stations 4: 4 on the roads"),
         "{text}"
     );
     let g = RoadGraph::load(&out_graph).expect("the graph loads");
-    assert_eq!(g.charging_stations.len(), 3);
+    assert_eq!(g.charging_stations.len(), 4);
     assert_eq!(g.string(g.charging_stations[1].name), "South Street Rapid");
     let _ = std::fs::remove_dir_all(&dir);
 }
