@@ -39,8 +39,7 @@ pub fn add_station_file(
     path: &std::path::Path,
 ) -> anyhow::Result<crate::graph::stations::StationSummary> {
     let stations = crate::graph::stations::read_geojson(path)?;
-    let summary = graph.add_charging_stations(&stations);
-    Ok(summary)
+    Ok(graph.add_charging_stations(&stations))
 }
 
 /// Progress bars on stderr, one per phase.
