@@ -14,6 +14,7 @@ pub mod elevation;
 pub mod geometry;
 pub mod graph;
 pub mod jobs;
+pub mod limits;
 pub mod osm;
 pub mod powertrain;
 pub mod routing;

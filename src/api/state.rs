@@ -14,54 +14,7 @@ use super::error::ApiError;
 use crate::graph::RoadGraph;
 use crate::routing::{RouteEngine, RoutingError};
 
-/// Limits that keep one request from taking the server down. Every one is a `serve` flag.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Limits {
-    /// Largest request body accepted (413 above).
-    pub max_body_bytes: usize,
-    /// Requests worked on at once; one more gets 503 with `Retry-After` instead of a queue.
-    pub max_in_flight: usize,
-    /// Seconds a client is told to wait when shed.
-    pub retry_after_s: u32,
-    /// Deadline for one request; past it the answer is 504 `Timeout`.
-    pub request_timeout_ms: u64,
-    /// Most intermediate points (vias) on one route.
-    pub max_vias: usize,
-    /// Most alternative routes asked for.
-    pub max_alternatives: usize,
-    /// Most sources × destinations cells in one matrix or table.
-    pub max_matrix_cells: usize,
-    /// Most coordinates in one matrix or table request.
-    pub max_matrix_locations: usize,
-    /// Most samples in one cycle trace.
-    pub max_cycle_samples: usize,
-    /// Snapping radius used when a request names none.
-    pub default_snap_radius_m: f64,
-    /// Largest snapping radius a request may ask for.
-    pub max_snap_radius_m: f64,
-    /// Most features in one map overlay answer.
-    pub max_features: usize,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Self {
-            max_body_bytes: 2 * 1024 * 1024,
-            max_in_flight: 64,
-            retry_after_s: 1,
-            request_timeout_ms: 30_000,
-            max_vias: 25,
-            max_alternatives: 5,
-            // 500 × 500 answers in well under a second on the hierarchy's tables.
-            max_matrix_cells: 250_000,
-            max_matrix_locations: 500,
-            max_cycle_samples: 100_000,
-            default_snap_radius_m: 500.0,
-            max_snap_radius_m: 5_000.0,
-            max_features: 10_000,
-        }
-    }
-}
+pub use crate::limits::Limits;
 
 /// A boxed future, so that checks of different backends fit one list.
 pub type BoxFuture<'a, T> = Pin<Box<dyn Future<Output = T> + Send + 'a>>;

@@ -14,7 +14,7 @@ pub struct CycleArgs {
     /// CSV with a header: time_s, speed_mps, optional grade (rise/run) and lat_accel_mps2.
     pub trace: PathBuf,
     /// A preset name or a JSON/TOML vehicle file.
-    #[arg(long, default_value = "volt-2013")]
+    #[arg(long, default_value = crate::powertrain::presets::DEFAULT_VEHICLE)]
     pub vehicle: String,
     /// Print one JSON object instead of a table.
     #[arg(long)]

@@ -16,6 +16,7 @@ pub mod cycle;
 pub mod keys;
 pub mod openapi;
 pub mod synth;
+pub mod telemetry;
 pub mod trace_csv;
 pub mod worker;
 

@@ -50,10 +50,10 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub via: Vec<String>,
     /// Vehicle preset or JSON/TOML file
-    #[arg(long, default_value = "volt-2013")]
+    #[arg(long, default_value = crate::powertrain::presets::DEFAULT_VEHICLE)]
     pub vehicle: String,
     /// Driver preset (calm, typical, unfamiliar, brisk) or JSON file
-    #[arg(long, default_value = "typical")]
+    #[arg(long, default_value = crate::synth::drivers::DEFAULT_DRIVER)]
     pub driver: String,
     /// Alternatives besides the best route (at most 5)
     #[arg(long, default_value_t = 0)]

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use clap::Args as ClapArgs;
 
 use crate::api::server::ServerConfig;
@@ -21,14 +21,6 @@ use crate::graph::RoadGraph;
 /// image copies `fixtures/monaco` beside the binary's working directory).
 pub const DEFAULT_CITY_DIR: &str = "fixtures/monaco";
 pub const DEFAULT_CITY_OSM: &str = "monaco.osm.pbf";
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum LogFormat {
-    /// One JSON object per line (for log collectors).
-    Json,
-    /// Human-readable lines.
-    Text,
-}
 
 #[derive(Debug, ClapArgs)]
 pub struct Args {
@@ -96,12 +88,8 @@ pub struct Args {
     /// On SIGTERM, seconds requests in flight get to finish before they are dropped.
     #[arg(long, env = "ECOROUTE_DRAIN_TIMEOUT_S", default_value_t = ServerConfig::default().drain_timeout.as_secs_f64())]
     pub drain_timeout_s: f64,
-    /// Log format.
-    #[arg(long, env = "ECOROUTE_LOG_FORMAT", value_enum, default_value_t = LogFormat::Json)]
-    pub log_format: LogFormat,
-    /// Log filter (tracing-subscriber EnvFilter syntax); RUST_LOG works too.
-    #[arg(long, env = "ECOROUTE_LOG", default_value = "info")]
-    pub log: String,
+    #[command(flatten)]
+    pub logging: super::telemetry::LogArgs,
     /// Persistence: database, API keys, job workers.
     #[command(flatten)]
     pub fleet: super::worker::ServeFleetArgs,
@@ -126,27 +114,10 @@ impl Args {
         })
     }
 
+    /// The limits the flags give, refused (naming the flag) when one cannot be served:
+    /// a limit above the routing engine's own maximum would be clipped on every request.
     pub fn limits(&self) -> anyhow::Result<Limits> {
-        if !(self.snap_radius_m.is_finite() && self.snap_radius_m > 0.0) {
-            bail!(
-                "--snap-radius-m must be a positive number, got {}",
-                self.snap_radius_m
-            );
-        }
-        if !(self.max_snap_radius_m.is_finite() && self.max_snap_radius_m >= self.snap_radius_m) {
-            bail!(
-                "--max-snap-radius-m must be at least --snap-radius-m ({}), got {}",
-                self.snap_radius_m,
-                self.max_snap_radius_m
-            );
-        }
-        if self.max_in_flight == 0 {
-            bail!("--max-in-flight must be at least 1");
-        }
-        if self.request_timeout_ms == 0 {
-            bail!("--request-timeout-ms must be at least 1");
-        }
-        Ok(Limits {
+        let limits = Limits {
             max_body_bytes: self.max_body_bytes,
             max_in_flight: self.max_in_flight,
             retry_after_s: Limits::default().retry_after_s,
@@ -159,31 +130,10 @@ impl Args {
             default_snap_radius_m: self.snap_radius_m,
             max_snap_radius_m: self.max_snap_radius_m,
             max_features: self.max_features,
-        })
+        };
+        limits.check()?;
+        Ok(limits)
     }
-}
-
-fn init_logging(format: LogFormat, filter: &str) -> anyhow::Result<()> {
-    use tracing_subscriber::EnvFilter;
-    let filter = match std::env::var("RUST_LOG") {
-        Ok(from_env) if !from_env.is_empty() => EnvFilter::try_new(from_env),
-        _ => EnvFilter::try_new(filter),
-    }
-    .context("invalid log filter")?;
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr);
-    let result = match format {
-        LogFormat::Json => builder
-            .json()
-            .with_current_span(true)
-            .with_span_list(false)
-            .try_init(),
-        LogFormat::Text => builder.try_init(),
-    };
-    // A subscriber already installed (embedding, tests) is fine: it keeps logging.
-    let _ = result;
-    Ok(())
 }
 
 /// The embedded default city's folder: beside the crate's sources, else under the
@@ -235,7 +185,7 @@ fn map_config(args: &Args) -> crate::api::map::MapConfig {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    init_logging(args.log_format, &args.log)?;
+    args.logging.init()?;
     let limits = args.limits()?;
     let server_config = args.server_config()?;
     let runtime = tokio::runtime::Builder::new_multi_thread()

@@ -24,10 +24,10 @@ pub struct Args {
     #[arg(long)]
     pub scenario: PathBuf,
     /// A built-in vehicle name or a vehicle file (.json or .toml).
-    #[arg(long, default_value = "volt-2013")]
+    #[arg(long, default_value = crate::powertrain::presets::DEFAULT_VEHICLE)]
     pub vehicle: String,
     /// A driver preset (calm, typical, unfamiliar, brisk) or a driver JSON file.
-    #[arg(long, default_value = "typical")]
+    #[arg(long, default_value = crate::synth::drivers::DEFAULT_DRIVER)]
     pub driver: String,
     /// Override the driver's corner model: 9 (clothoid, default) or 7.
     #[arg(long)]
@@ -50,10 +50,10 @@ pub struct Args {
 #[derive(Debug, clap::Args)]
 pub struct HorizonArgs {
     /// A built-in vehicle name or a vehicle file (.json or .toml).
-    #[arg(long, default_value = "volt-2013")]
+    #[arg(long, default_value = crate::powertrain::presets::DEFAULT_VEHICLE)]
     pub vehicle: String,
     /// A driver preset or a driver JSON file.
-    #[arg(long, default_value = "typical")]
+    #[arg(long, default_value = crate::synth::drivers::DEFAULT_DRIVER)]
     pub driver: String,
     /// Print the points as JSON.
     #[arg(long)]

@@ -15,6 +15,7 @@ use super::keys::DatabaseArgs;
 use crate::jobs::callback::AllowList;
 use crate::jobs::executor::FleetExecutor;
 use crate::jobs::{CallbackPolicy, JobExecutor, JobRunner, RunnerConfig};
+use crate::limits::Limits;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct WorkerArgs {
@@ -101,17 +102,39 @@ pub struct Args {
     /// have a graph).
     #[arg(long, env = "ECOROUTE_GRAPH")]
     pub graph: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub limits: JobLimitsArgs,
+    #[command(flatten)]
+    pub logging: super::telemetry::LogArgs,
+}
+
+/// The limits a worker's jobs share with the HTTP API: the same flags and environment as
+/// `serve`'s, so a worker process snaps job points as the replicas that took the jobs do.
+#[derive(Debug, Clone, clap::Args)]
+pub struct JobLimitsArgs {
+    /// Snapping radius when a job gives none, metres.
+    #[arg(long, env = "ECOROUTE_SNAP_RADIUS_M", default_value_t = Limits::default().default_snap_radius_m)]
+    pub snap_radius_m: f64,
+    /// Largest snapping radius a job may ask for, metres.
+    #[arg(long, env = "ECOROUTE_MAX_SNAP_RADIUS_M", default_value_t = Limits::default().max_snap_radius_m)]
+    pub max_snap_radius_m: f64,
+}
+
+impl JobLimitsArgs {
+    pub fn limits(&self) -> anyhow::Result<Limits> {
+        let limits = Limits {
+            default_snap_radius_m: self.snap_radius_m,
+            max_snap_radius_m: self.max_snap_radius_m,
+            ..Limits::default()
+        };
+        limits.check()?;
+        Ok(limits)
+    }
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .json()
-        .with_writer(std::io::stderr)
-        .try_init();
+    args.logging.init()?;
+    let limits = args.limits.limits()?;
     let mut config = args.worker.runner_config()?;
     config.workers = config.workers.max(1);
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -124,9 +147,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .with_context(|| format!("cannot load the graph file {}", path.display()))?;
             let engine = crate::routing::RouteEngine::new(Arc::new(graph))
                 .map_err(|err| anyhow::anyhow!("cannot prepare routing: {err}"))?;
-            FleetExecutor::with_engine(Arc::new(engine))
+            FleetExecutor::with_engine(Arc::new(engine)).with_limits(limits)
         }
-        None => FleetExecutor::without_graph(),
+        None => FleetExecutor::without_graph().with_limits(limits),
     };
     runtime.block_on(async move {
         let store = args.db.open().await?;
@@ -183,7 +206,9 @@ impl ServeFleetArgs {
         let config = self.worker.runner_config()?;
         let store = self.db.open().await?;
         // The served engine: a state exists only once routing is prepared on its graph.
-        let executor = FleetExecutor::with_engine(Arc::clone(&state.engine));
+        // The served engine and limits: a job routes as the same request over HTTP would.
+        let executor = FleetExecutor::with_engine(Arc::clone(&state.engine))
+            .with_limits((*state.limits).clone());
         let executor: Arc<dyn JobExecutor> = Arc::new(executor);
         let fleet = crate::api::fleet::Fleet::new(
             store.clone(),

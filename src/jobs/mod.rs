@@ -9,7 +9,8 @@
 //! attempt at a time (a slow or silent receiver holds one deliverer for at most the
 //! attempt timeout, and never a job worker), and a failed attempt is rescheduled in the
 //! database with exponential backoff. What an item *is* belongs to a [`JobExecutor`] (the
-//! routing engine implements it); the runner knows only indices.
+//! routing engine implements it): it parses a job's request once into a [`PreparedJob`],
+//! and the runner knows only indices.
 //!
 //! Stopping ([`RunnerHandle::stop`]) lets each loop finish the item it is computing, then
 //! hands its job back to the queue at once instead of waiting for the lease to run out.
@@ -36,15 +37,24 @@ pub trait JobExecutor: Send + Sync + 'static {
     /// a road graph never takes a `routes` job it would only fail).
     fn kinds(&self) -> Vec<String>;
 
-    /// How many items a request of `kind` holds (result indices `0..count`), or why the
-    /// request cannot run. Called when a job is submitted and again before it runs.
-    fn item_count(&self, kind: &str, request: &Value) -> Result<u64, String>;
+    /// Parses and checks a request of `kind` once: the job ready to compute item by item,
+    /// or why it cannot run. Called when a job is submitted (an `Err` is the 400) and
+    /// again, in the worker, before it runs (the stored request may no longer make sense
+    /// to this version).
+    fn prepare(&self, kind: &str, request: &Value) -> Result<Arc<dyn PreparedJob>, String>;
+}
 
-    /// Computes item `index` of the request. An `Err` is that item's result (a pair that
-    /// cannot be routed), not a failure of the job. Runs on tokio's blocking pool; must
-    /// be deterministic, since after a crash an item may be computed twice and the first
+/// A job's request parsed and checked by [`JobExecutor::prepare`]: its items are computed
+/// from this, never from the JSON again.
+pub trait PreparedJob: Send + Sync {
+    /// How many items the job holds (result indices `0..count`).
+    fn item_count(&self) -> u64;
+
+    /// Computes item `index`. An `Err` is that item's result (a pair that cannot be
+    /// routed), not a failure of the job. Runs on tokio's blocking pool; must be
+    /// deterministic, since after a crash an item may be computed twice and the first
     /// stored outcome wins.
-    fn execute_item(&self, kind: &str, request: &Value, index: u64) -> Result<Value, String>;
+    fn execute_item(&self, index: u64) -> Result<Value, String>;
 }
 
 /// Bounds on completion-callback delivery.
@@ -386,16 +396,19 @@ impl<E: JobExecutor + ?Sized> JobRunner<E> {
         lease_lost: &AtomicBool,
     ) -> RunEnd {
         // The request may no longer make sense to this version of the executor.
-        match self.executor.item_count(&job.kind, &job.request) {
-            Ok(count) if count == job.items_total => {}
-            Ok(count) => {
+        let prepared = match self.executor.prepare(&job.kind, &job.request) {
+            Ok(prepared) => prepared,
+            Err(error) => return self.finish_job(job, worker_id, Some(&error)).await,
+        };
+        match prepared.item_count() {
+            count if count == job.items_total => {}
+            count => {
                 let error = format!(
                     "request now has {count} items, but {} were counted when it was submitted",
                     job.items_total
                 );
                 return self.finish_job(job, worker_id, Some(&error)).await;
             }
-            Err(error) => return self.finish_job(job, worker_id, Some(&error)).await,
         }
         let done: HashSet<u64> = match self.store.result_indices(&job.id).await {
             Ok(indices) => indices.into_iter().collect(),
@@ -407,8 +420,6 @@ impl<E: JobExecutor + ?Sized> JobRunner<E> {
         if !done.is_empty() {
             tracing::info!(job = %job.id, skipped = done.len(), "resuming job");
         }
-        let kind: Arc<str> = Arc::from(job.kind.as_str());
-        let request = Arc::new(job.request.clone());
         for index in (0..job.items_total).filter(|i| !done.contains(i)) {
             if *stop.borrow() {
                 return RunEnd::Stopped;
@@ -416,18 +427,15 @@ impl<E: JobExecutor + ?Sized> JobRunner<E> {
             if lease_lost.load(Ordering::SeqCst) {
                 return RunEnd::LeaseLost;
             }
-            let executor = Arc::clone(&self.executor);
-            let (kind, request) = (Arc::clone(&kind), Arc::clone(&request));
-            let outcome = tokio::task::spawn_blocking(move || {
-                executor.execute_item(&kind, &request, index)
-            })
-            .await
-            .unwrap_or_else(|join_err| {
-                // A panicking item must not take the worker down: it becomes that item's
-                // error, like any other item that cannot be computed.
-                tracing::error!(job = %job.id, index, error = %join_err, "job item panicked");
-                Err(format!("internal error while computing item {index}"))
-            });
+            let prepared = Arc::clone(&prepared);
+            let outcome = tokio::task::spawn_blocking(move || prepared.execute_item(index))
+                .await
+                .unwrap_or_else(|join_err| {
+                    // A panicking item must not take the worker down: it becomes that item's
+                    // error, like any other item that cannot be computed.
+                    tracing::error!(job = %job.id, index, error = %join_err, "job item panicked");
+                    Err(format!("internal error while computing item {index}"))
+                });
             if let Err(err) = self.store.record_result(&job.id, index, &outcome).await {
                 // Leave the job: the lease runs out and a worker retries from here.
                 tracing::warn!(job = %job.id, index, error = %err, "storing a result failed");

@@ -8,8 +8,11 @@
 
 use super::vehicle::{Battery, Combustion, Electric, Motor, Powertrain, Regen, RoadLoad, Vehicle};
 
+/// The vehicle used when a request, job or command names none (the thesis's car).
+pub const DEFAULT_VEHICLE: &str = "volt-2013";
+
 const NAMES: &[&str] = &[
-    "volt-2013",
+    DEFAULT_VEHICLE,
     "bolt-2017",
     "leaf-2016",
     "model3-2022",

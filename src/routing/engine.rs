@@ -156,9 +156,24 @@ fn check_coordinate(index: usize, [lon, lat]: [f64; 2]) -> Result<(), RoutingErr
 
 /// A snapped waypoint with the endpoints the search starts or ends at (both directions
 /// of a two-way road).
+#[derive(Debug, Clone)]
 struct Snapped {
     waypoint: SnappedWaypoint,
     endpoints: Vec<Endpoint>,
+}
+
+/// Points snapped once ([`RouteEngine::snap_points`]) for matrices that share them.
+#[derive(Debug, Clone)]
+pub struct SnappedPoints(Vec<Snapped>);
+
+impl SnappedPoints {
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
 }
 
 /// One candidate: a path per leg and the searches that found it.
@@ -907,15 +922,48 @@ impl RouteEngine {
     /// Time, distance and energy from every source to every destination along the
     /// time-fastest path (see [`MatrixResponse`]).
     pub fn matrix(&self, req: &MatrixRequest) -> Result<MatrixResponse, RoutingError> {
-        let cells = req.sources.len().saturating_mul(req.destinations.len());
+        self.check_matrix(req, req.destinations.len())?;
+        let sources = self.snap_all(&req.sources, req.snap_radius_m, 0)?;
+        let destinations =
+            self.snap_all(&req.destinations, req.snap_radius_m, req.sources.len())?;
+        self.matrix_between(req, &sources, &destinations)
+    }
+
+    /// Snaps `points` once for many matrices to them ([`RouteEngine::matrix_to`]); errors
+    /// number the points from `first_index`, as the same points after that many sources
+    /// would be numbered in a [`MatrixRequest`].
+    pub fn snap_points(
+        &self,
+        points: &[[f64; 2]],
+        radius_m: f64,
+        first_index: usize,
+    ) -> Result<SnappedPoints, RoutingError> {
+        self.snap_all(points, radius_m, first_index)
+            .map(SnappedPoints)
+    }
+
+    /// [`RouteEngine::matrix`] from `req`'s sources to `destinations`, snapped before (a
+    /// matrix job's rows share them); `req.destinations` is not read.
+    pub fn matrix_to(
+        &self,
+        req: &MatrixRequest,
+        destinations: &SnappedPoints,
+    ) -> Result<MatrixResponse, RoutingError> {
+        self.check_matrix(req, destinations.0.len())?;
+        let sources = self.snap_all(&req.sources, req.snap_radius_m, 0)?;
+        self.matrix_between(req, &sources, &destinations.0)
+    }
+
+    fn check_matrix(&self, req: &MatrixRequest, destinations: usize) -> Result<(), RoutingError> {
+        let cells = req.sources.len().saturating_mul(destinations);
         if cells > MAX_MATRIX_CELLS {
             return Err(RoutingError::MatrixTooBig {
                 sources: req.sources.len(),
-                destinations: req.destinations.len(),
+                destinations,
                 max_cells: MAX_MATRIX_CELLS,
             });
         }
-        if req.sources.is_empty() || req.destinations.is_empty() {
+        if req.sources.is_empty() || destinations == 0 {
             return Err(RoutingError::TooFewWaypoints { got: cells });
         }
         if !(req.snap_radius_m.is_finite() && req.snap_radius_m > 0.0) {
@@ -930,9 +978,15 @@ impl RouteEngine {
         req.driver
             .validate()
             .map_err(|e| invalid("driver", e.to_string()))?;
-        let sources = self.snap_all(&req.sources, req.snap_radius_m, 0)?;
-        let destinations =
-            self.snap_all(&req.destinations, req.snap_radius_m, req.sources.len())?;
+        Ok(())
+    }
+
+    fn matrix_between(
+        &self,
+        req: &MatrixRequest,
+        sources: &[Snapped],
+        destinations: &[Snapped],
+    ) -> Result<MatrixResponse, RoutingError> {
         let profile_id = profile_key(&req.vehicle, &req.driver)?;
         let profile = self.profile(&req.vehicle, &req.driver)?;
         let g = &*self.graph;

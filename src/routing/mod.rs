@@ -25,7 +25,7 @@ pub mod steps;
 pub mod types;
 pub mod weights;
 
-pub use engine::RouteEngine;
+pub use engine::{RouteEngine, SnappedPoints};
 pub use error::RoutingError;
 pub use types::*;
 

@@ -18,6 +18,9 @@
 
 use super::driver::{CornerModel, Driver};
 
+/// The driver used when a request, job or command names none.
+pub const DEFAULT_DRIVER: &str = "typical";
+
 /// Names of all presets, in order of aggressiveness.
 pub fn names() -> &'static [&'static str] {
     &["calm", "typical", "unfamiliar", "brisk"]

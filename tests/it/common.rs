@@ -19,7 +19,7 @@ use axum::http::{HeaderMap, Request, StatusCode, header};
 use ecoroute::api::{AppState, Limits, app};
 use ecoroute::graph::RoadGraph;
 use ecoroute::graph::build::{BuildOptions, BuildSummary, NoProgress, build_from_file};
-use ecoroute::jobs::JobExecutor;
+use ecoroute::jobs::{JobExecutor, PreparedJob};
 use ecoroute::powertrain::{Vehicle, presets};
 use ecoroute::routing::RouteEngine;
 use ecoroute::store::{Job, Store, StoreOptions};
@@ -169,18 +169,34 @@ impl JobExecutor for FactorExecutor {
         vec!["factor".to_owned()]
     }
 
-    fn item_count(&self, kind: &str, request: &Value) -> Result<u64, String> {
+    fn prepare(&self, kind: &str, request: &Value) -> Result<Arc<dyn PreparedJob>, String> {
         if kind != "factor" {
             return Err(format!("unknown job kind {kind:?}"));
         }
-        Ok(numbers(request)?.len() as u64)
+        Ok(Arc::new(FactorJob {
+            numbers: numbers(request)?.clone(),
+            delay_ms: request.get("delay_ms").and_then(Value::as_u64),
+        }))
+    }
+}
+
+/// A `factor` job's numbers, as given (a bad one is that item's error).
+struct FactorJob {
+    numbers: Vec<Value>,
+    delay_ms: Option<u64>,
+}
+
+impl PreparedJob for FactorJob {
+    fn item_count(&self) -> u64 {
+        self.numbers.len() as u64
     }
 
-    fn execute_item(&self, _kind: &str, request: &Value, index: u64) -> Result<Value, String> {
-        if let Some(delay) = request.get("delay_ms").and_then(Value::as_u64) {
+    fn execute_item(&self, index: u64) -> Result<Value, String> {
+        if let Some(delay) = self.delay_ms {
             std::thread::sleep(Duration::from_millis(delay));
         }
-        let n = numbers(request)?
+        let n = self
+            .numbers
             .get(index as usize)
             .and_then(Value::as_u64)
             .ok_or_else(|| format!("numbers[{index}] is not a non-negative integer"))?;

@@ -207,10 +207,11 @@ async fn a_killed_worker_loses_nothing_and_duplicates_nothing(db: &TestDb) {
         .list_results(&tenant.id, &job.id, None, 1000)
         .await
         .expect("results");
+    let direct_job = FleetExecutor::without_graph()
+        .prepare("cycles", &request)
+        .expect("a valid job");
     for result in &page.results {
-        let direct = FleetExecutor::without_graph()
-            .execute_item("cycles", &request, result.index)
-            .expect("direct");
+        let direct = direct_job.execute_item(result.index).expect("direct");
         assert_eq!(
             result.result.as_ref(),
             Some(&direct),

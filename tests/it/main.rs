@@ -27,6 +27,7 @@ mod fleet_http;
 mod fuzz_parsers;
 mod geometry_real_extracts;
 mod grades_andorra;
+mod jobs_executor;
 mod jobs_kill;
 mod map_page;
 mod monaco_default;

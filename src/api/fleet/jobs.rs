@@ -142,9 +142,12 @@ pub async fn submit(
     resolve_stored(&fleet, &tenant, ProfileKind::Driver, &mut request).await?;
     let request = Value::Object(request);
     let executor = fleet.executor.clone();
+    // Parsed and checked now, so a malformed job is a 400 naming the field; what is
+    // stored is the request itself, which every worker parses again before it runs.
     let items_total = executor
-        .item_count(&kind, &request)
-        .map_err(ApiError::invalid_parameter)?;
+        .prepare(&kind, &request)
+        .map_err(ApiError::invalid_parameter)?
+        .item_count();
     let job = fleet
         .store
         .enqueue_job(&NewJob {

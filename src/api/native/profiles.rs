@@ -15,10 +15,8 @@ use crate::api::state::{AppState, Caller, ProfileKind, StoredDocument};
 use crate::powertrain::{self, Vehicle};
 use crate::synth::{self, Driver};
 
-/// The preset used when a request names no vehicle.
-pub const DEFAULT_VEHICLE: &str = "volt-2013";
-/// The preset used when a request names no driver.
-pub const DEFAULT_DRIVER: &str = "typical";
+pub use crate::powertrain::presets::DEFAULT_VEHICLE;
+pub use crate::synth::drivers::DEFAULT_DRIVER;
 
 /// A vehicle or driver: a preset name or a stored profile's id (a string), or the full
 /// parameters inline (an object, as `GET /v1/vehicles/{id}` returns in `document`).
