@@ -82,7 +82,7 @@ pub struct RoadCollection {
     ))]
 pub async fn map_roads(
     State(state): State<AppState>,
-    permit: Option<axum::Extension<InFlightPermit>>,
+    permit: InFlightPermit,
     ApiQuery(query): ApiQuery<RoadsQuery>,
 ) -> Result<Json<RoadCollection>, ApiError> {
     let bbox = parse_bbox(&query.bbox)?;
@@ -95,7 +95,7 @@ pub async fn map_roads(
     let graph = state.graph.clone();
     let limit = state.limits.max_features;
     let collection = state
-        .run_blocking(permit.map(|p| p.0), move || {
+        .run_blocking(Some(permit), move || {
             roads_in(&graph, bbox, query.zoom, limit)
         })
         .await?;
