@@ -18,23 +18,43 @@ use serde_json::{Value, json};
 use sqlx::Executor;
 use tower::ServiceExt;
 
+/// A connection of its own for the poison's DDL: never one of the store's pooled
+/// connections, which may still be settling a transaction whose commit was just refused
+/// (a `DROP TRIGGER` run there could be rolled back with it and leave the trigger behind).
+async fn ddl_connection(db: &TestDb) -> sqlx::AnyConnection {
+    use sqlx::Connection;
+    sqlx::AnyConnection::connect(&db.url)
+        .await
+        .expect("a connection for the test's DDL")
+}
+
+/// The prefix of every poison trigger on `table` for `op`; each trigger adds a unique
+/// suffix, so a trigger left by an earlier step (or run) can never make a new one clash.
+fn poison_prefix(table: &str, op: &str) -> String {
+    format!("poison_{table}_{}_", op.to_lowercase())
+}
+
 /// Makes every `op` (INSERT, UPDATE or DELETE) on `table` fail at commit, until
 /// [`cure`]: the statement itself succeeds, only its transaction cannot commit.
 async fn poison(db: &TestDb, table: &str, op: &str) {
-    let pool = db.store.pool();
-    let name = format!("poison_{table}_{}", op.to_lowercase());
+    let mut conn = ddl_connection(db).await;
+    let name = format!(
+        "{}{}",
+        poison_prefix(table, op),
+        uuid::Uuid::new_v4().simple()
+    );
     match db.store.backend() {
         Backend::Sqlite => {
-            pool.execute("CREATE TABLE IF NOT EXISTS poison_parent (id INTEGER PRIMARY KEY)")
+            conn.execute("CREATE TABLE IF NOT EXISTS poison_parent (id INTEGER PRIMARY KEY)")
                 .await
                 .expect("parent");
-            pool.execute(
+            conn.execute(
                 "CREATE TABLE IF NOT EXISTS poison_child (parent INTEGER \
                  REFERENCES poison_parent (id) DEFERRABLE INITIALLY DEFERRED)",
             )
             .await
             .expect("child");
-            pool.execute(sqlx::AssertSqlSafe(format!(
+            conn.execute(sqlx::AssertSqlSafe(format!(
                 "CREATE TRIGGER {name} AFTER {op} ON {table} \
                  BEGIN INSERT INTO poison_child (parent) VALUES (1); END"
             )))
@@ -42,13 +62,13 @@ async fn poison(db: &TestDb, table: &str, op: &str) {
             .expect("trigger");
         }
         Backend::Postgres => {
-            pool.execute(
+            conn.execute(
                 "CREATE OR REPLACE FUNCTION poison_fail() RETURNS trigger LANGUAGE plpgsql \
                  AS $$ BEGIN RAISE EXCEPTION 'poisoned: refused at commit'; END $$",
             )
             .await
             .expect("function");
-            pool.execute(sqlx::AssertSqlSafe(format!(
+            conn.execute(sqlx::AssertSqlSafe(format!(
                 "CREATE CONSTRAINT TRIGGER {name} AFTER {op} ON {table} \
                  DEFERRABLE INITIALLY DEFERRED FOR EACH ROW EXECUTE FUNCTION poison_fail()"
             )))
@@ -56,19 +76,52 @@ async fn poison(db: &TestDb, table: &str, op: &str) {
             .expect("constraint trigger");
         }
     }
+    close(conn).await;
 }
 
-async fn cure(db: &TestDb, table: &str, op: &str) {
-    let name = format!("poison_{table}_{}", op.to_lowercase());
+/// The poison triggers on `table` for `op` that exist now.
+async fn poison_triggers(
+    conn: &mut sqlx::AnyConnection,
+    db: &TestDb,
+    table: &str,
+    op: &str,
+) -> Vec<String> {
+    use sqlx::Row;
+    let pattern = format!("{}%", poison_prefix(table, op));
     let sql = match db.store.backend() {
-        Backend::Sqlite => format!("DROP TRIGGER {name}"),
-        Backend::Postgres => format!("DROP TRIGGER {name} ON {table}"),
+        Backend::Sqlite => "SELECT name FROM sqlite_master WHERE type = 'trigger' AND name LIKE $1",
+        Backend::Postgres => "SELECT tgname::text FROM pg_trigger WHERE tgname::text LIKE $1",
     };
-    db.store
-        .pool()
-        .execute(sqlx::AssertSqlSafe(sql))
+    sqlx::query(sql)
+        .bind(pattern)
+        .fetch_all(&mut *conn)
         .await
-        .expect("drop trigger");
+        .expect("list triggers")
+        .iter()
+        .map(|row| row.get::<String, _>(0))
+        .collect()
+}
+
+/// Removes every poison trigger on `table` for `op`, and checks that none is left.
+async fn cure(db: &TestDb, table: &str, op: &str) {
+    let mut conn = ddl_connection(db).await;
+    for name in poison_triggers(&mut conn, db, table, op).await {
+        let sql = match db.store.backend() {
+            Backend::Sqlite => format!("DROP TRIGGER {name}"),
+            Backend::Postgres => format!("DROP TRIGGER {name} ON {table}"),
+        };
+        conn.execute(sqlx::AssertSqlSafe(sql))
+            .await
+            .expect("drop trigger");
+    }
+    let left = poison_triggers(&mut conn, db, table, op).await;
+    assert!(left.is_empty(), "poison triggers left on {table}: {left:?}");
+    close(conn).await;
+}
+
+async fn close(conn: sqlx::AnyConnection) {
+    use sqlx::Connection;
+    let _ = conn.close().await;
 }
 
 fn refused_at_commit<T: std::fmt::Debug>(outcome: Result<T, StoreError>, what: &str) {
