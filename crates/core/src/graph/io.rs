@@ -447,7 +447,11 @@ impl RoadGraph {
         same("edge_shape_start", self.edge_shape_start.len(), m + 1)?;
         same("edge_curve_start", self.edge_curve_start.len(), m + 1)?;
         same("in_edges", self.in_edges.len(), m)?;
-        same("edge_rank", self.edge_rank.len(), m)?;
+        // Empty on a graph assembled in memory without an order (`ecoroute build` always
+        // stores one; the hierarchy computes one when it is missing).
+        if !self.edge_rank.is_empty() {
+            same("edge_rank", self.edge_rank.len(), m)?;
+        }
         self.validate_names()?;
         let mut ranked = vec![false; m];
         for &r in &self.edge_rank {

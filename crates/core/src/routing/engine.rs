@@ -78,50 +78,14 @@ impl std::fmt::Debug for RouteEngine {
     }
 }
 
+/// A graph the engine can route on: something to route on, and arrays that fit together
+/// (the same check a graph file gets when it is read, for graphs assembled in memory).
 fn check_graph(g: &RoadGraph) -> Result<(), String> {
-    let n = g.num_nodes();
-    let m = g.num_edges();
+    let (n, m) = (g.num_nodes(), g.num_edges());
     if n == 0 || m == 0 {
         return Err(format!("{n} nodes and {m} edges: nothing to route on"));
     }
-    let per_edge = [
-        ("edge_tail", g.edge_tail.len()),
-        ("edge_length_m", g.edge_length_m.len()),
-        ("edge_speed_kmh", g.edge_speed_kmh.len()),
-        ("edge_duration_s", g.edge_duration_s.len()),
-        ("edge_flags", g.edge_flags.len()),
-        ("edge_end_control", g.edge_end_control.len()),
-        ("edge_reverse", g.edge_reverse.len()),
-        ("in_edges", g.in_edges.len()),
-    ];
-    for (name, len) in per_edge {
-        if len != m {
-            return Err(format!("{name} has {len} entries for {m} edges"));
-        }
-    }
-    for (name, len, want) in [
-        ("first_out", g.first_out.len(), n + 1),
-        ("first_in", g.first_in.len(), n + 1),
-        ("edge_shape_start", g.edge_shape_start.len(), m + 1),
-        ("edge_curve_start", g.edge_curve_start.len(), m + 1),
-    ] {
-        if len != want {
-            return Err(format!("{name} has {len} entries, {want} expected"));
-        }
-    }
-    if g.edge_head
-        .iter()
-        .chain(&g.edge_tail)
-        .any(|&x| x as usize >= n)
-    {
-        return Err("an edge ends at a node that does not exist".into());
-    }
-    for e in 0..m {
-        if g.edge_shape_start[e + 1] < g.edge_shape_start[e] + 2 {
-            return Err(format!("edge {e} has fewer than two shape points"));
-        }
-    }
-    Ok(())
+    g.validate()
 }
 
 fn invalid(field: &'static str, reason: impl Into<String>) -> RoutingError {
