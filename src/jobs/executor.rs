@@ -37,6 +37,7 @@ use crate::routing::{
     MAX_MATRIX_CELLS, MatrixRequest, RouteEngine, RouteRequest, RoutingError, SnappedPoints,
 };
 use crate::synth::{self, Driver};
+use crate::vocab::LonLat;
 
 /// Job kinds [`FleetExecutor`] runs (`routes` and `matrix` only with a road graph).
 pub const KINDS: &[&str] = &["cycles", "routes", "matrix"];
@@ -211,14 +212,14 @@ fn array_of<'a>(request: &'a Value, field: &str) -> Result<&'a Vec<Value>, Strin
         .ok_or_else(|| format!("the request needs a \"{field}\" array"))
 }
 
-fn check_on_earth(what: &str, [lon, lat]: [f64; 2]) -> Result<(), String> {
-    let on_earth = (-180.0..=180.0).contains(&lon) && (-90.0..=90.0).contains(&lat);
-    if on_earth {
-        Ok(())
-    } else {
-        Err(format!(
-            "{what}: [{lon}, {lat}] is not a [lon, lat] on Earth"
-        ))
+/// The coordinate checked by the one rule ([`LonLat::problem`]), worded as jobs word it.
+fn check_on_earth(what: &str, point: [f64; 2]) -> Result<(), String> {
+    match LonLat::from(point).problem() {
+        None => Ok(()),
+        Some(_) => Err(format!(
+            "{what}: [{}, {}] is not a [lon, lat] on Earth",
+            point[0], point[1]
+        )),
     }
 }
 

@@ -83,9 +83,9 @@ fn a_routes_job_snaps_as_the_http_api_does() {
         .flat_map(|i| {
             (0..=20).map(move |j| common::town(f64::from(i) * 50.0, f64::from(j) * 50.0 - 500.0))
         })
-        .find(|&[lon, lat]| {
+        .find(|&point| {
             engine
-                .nearest(lon, lat, 1)
+                .nearest(point.into(), 1)
                 .ok()
                 .and_then(|near| near.first().map(|w| w.distance_m))
                 .is_some_and(|d| (150.0..450.0).contains(&d))
