@@ -193,3 +193,27 @@ fn serve_flags_that_need_another_are_refused() {
         assert!(err.contains("required"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn serve_limits_above_the_engines_are_refused_at_start_up() {
+    use ecoroute::routing::{MAX_ALTERNATIVES, MAX_VIAS};
+    for (flag, value) in [
+        ("--max-vias", MAX_VIAS + 1),
+        ("--max-alternatives", MAX_ALTERNATIVES + 1),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_ecoroute"))
+            .args(["serve", "--bind", "127.0.0.1:0", flag, &value.to_string()])
+            .env_remove("ECOROUTE_GRAPH")
+            .env_remove("ECOROUTE_OSM")
+            .output()
+            .expect("runs");
+        assert!(!out.status.success(), "{flag} {value} was accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!(
+                "{flag} {value} is above what the routing engine allows"
+            )),
+            "{flag}: {err}"
+        );
+    }
+}
