@@ -1056,3 +1056,30 @@ impl PayloadSource for MatrixPayload<'_> {
         [0.0, self.energy.turn_cost(from, to).unwrap_or(0.0)]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::routing::testgraph::grid_graph;
+
+    #[test]
+    fn a_graph_whose_arrays_do_not_fit_is_refused() {
+        assert!(RouteEngine::new(Arc::new(grid_graph(3, 3))).is_ok());
+        let empty = RouteEngine::new(Arc::new(RoadGraph::default()));
+        assert!(matches!(empty, Err(RoutingError::InvalidGraph { .. })));
+        let mut g = grid_graph(3, 3);
+        g.edge_speed_kmh.pop();
+        match RouteEngine::new(Arc::new(g)) {
+            Err(RoutingError::InvalidGraph { reason }) => {
+                assert!(reason.contains("edge_speed_kmh"), "{reason}")
+            }
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        let mut g = grid_graph(3, 3);
+        g.edge_reverse[0] = 1_000_000;
+        assert!(matches!(
+            RouteEngine::new(Arc::new(g)),
+            Err(RoutingError::InvalidGraph { .. })
+        ));
+    }
+}
