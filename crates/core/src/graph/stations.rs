@@ -296,9 +296,11 @@ pub fn parse_geojson(text: &str, path: &Path) -> Result<Vec<StationInput>, Stati
             .get(..2)
             .and_then(|c| <[f64; 2]>::try_from(c).ok())
             .ok_or_else(|| fail("coordinates must be [longitude, latitude] numbers".into()))?;
-        if !(lon.is_finite() && lat.is_finite() && (-180.0..=180.0).contains(&lon))
-            || !(-90.0..=90.0).contains(&lat)
-        {
+        let in_range = lon.is_finite()
+            && lat.is_finite()
+            && (-180.0..=180.0).contains(&lon)
+            && (-90.0..=90.0).contains(&lat);
+        if !in_range {
             return Err(fail(format!(
                 "coordinates [{lon}, {lat}] are not a longitude in [-180, 180] and a latitude in [-90, 90]"
             )));

@@ -107,6 +107,9 @@ fn check_coordinate(index: usize, [lon, lat]: [f64; 2]) -> Result<(), RoutingErr
     }
 }
 
+/// Per source, per target: `(time s, distance m, energy Wh)`, `None` where unreachable.
+pub(super) type TableRows = Vec<Vec<Option<(f64, f64, f64)>>>;
+
 /// A snapped waypoint with the endpoints the search starts or ends at (both directions
 /// of a two-way road).
 #[derive(Debug, Clone)]
@@ -782,7 +785,7 @@ impl RouteEngine {
         driver: &Driver,
         source_sets: &[Vec<Endpoint>],
         targets: Vec<Vec<Endpoint>>,
-    ) -> Result<Vec<Vec<Option<(f64, f64, f64)>>>, RoutingError> {
+    ) -> Result<TableRows, RoutingError> {
         let profile_id = profile_key(vehicle, driver)?;
         let profile = self.profile(vehicle, driver)?;
         let g = &*self.graph;
