@@ -176,6 +176,13 @@ impl Candidate {
     }
 }
 
+/// The scored candidates of one request, before ranking.
+struct Gathered {
+    candidates: Vec<Candidate>,
+    scored: Vec<ScoredRoute>,
+    waypoints: Vec<SnappedWaypoint>,
+}
+
 /// Length of `a` driven on edges that `b` also drives.
 fn shared_length_m(graph: &RoadGraph, a: &[EdgePath], b: &HashSet<u32>) -> f64 {
     a.iter()
@@ -664,9 +671,27 @@ impl RouteEngine {
         }
     }
 
+    /// Every candidate path of `req`, synthesized and scored, unranked: the objective's
+    /// own search first (with its via-node alternatives), then the other searches'. This
+    /// is what [`RouteEngine::route`] ranks; on its own it measures how well the search
+    /// weights agree with the scored drives (tests/it/energy_agreement.rs).
+    pub fn scored_candidates(&self, req: &RouteRequest) -> Result<Vec<ScoredRoute>, RoutingError> {
+        Ok(self.gather(req)?.scored)
+    }
+
     /// Ranked routes for `req`: the best by its objective and up to `req.alternatives`
     /// others, each synthesized and scored (see the README's Routing section).
     pub fn route(&self, req: &RouteRequest) -> Result<RouteResponse, RoutingError> {
+        let Gathered {
+            candidates,
+            scored,
+            waypoints,
+        } = self.gather(req)?;
+        self.rank(req, &candidates, scored, waypoints)
+    }
+
+    /// Snaps, searches and scores the candidates of `req`.
+    fn gather(&self, req: &RouteRequest) -> Result<Gathered, RoutingError> {
         self.check_request(req)?;
         let snapped = self.snap_all(&req.waypoints, req.snap_radius_m, 0)?;
         for (i, pair) in snapped.windows(2).enumerate() {
@@ -836,10 +861,25 @@ impl RouteEngine {
                 Ok(r)
             })
             .collect::<Result<_, RoutingError>>()?;
+        Ok(Gathered {
+            candidates,
+            scored,
+            waypoints,
+        })
+    }
 
+    /// Ranks scored candidates by the objective and keeps the alternatives that differ.
+    fn rank(
+        &self,
+        req: &RouteRequest,
+        candidates: &[Candidate],
+        scored: Vec<ScoredRoute>,
+        waypoints: Vec<SnappedWaypoint>,
+    ) -> Result<RouteResponse, RoutingError> {
+        let g = &*self.graph;
         let fastest = scored
             .iter()
-            .zip(&candidates)
+            .zip(candidates)
             .find(|(_, c)| c.kinds.contains(&CandidateKind::Fastest))
             .map(|(r, _)| (r.energy_wh, r.duration_s));
 

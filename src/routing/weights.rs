@@ -326,6 +326,9 @@ pub struct PenaltyTable {
     corner: Vec<Penalty>,
     stop: Vec<Penalty>,
     yield_: Vec<Penalty>,
+    /// `[from][to]`: changing the cruise speed from one speed bin to a faster one and
+    /// back again, against cruising at each (see [`PenaltyTable::speed_change`]).
+    change: Vec<Penalty>,
 }
 
 impl PenaltyTable {
@@ -377,6 +380,24 @@ impl PenaltyTable {
     /// Slowing to [`YIELD_SPEED_MPS`] over [`YIELD_ZONE_M`].
     pub fn yield_at(&self, speed_mps: f64) -> Penalty {
         Self::by_speed(&self.yield_, speed_mps)
+    }
+
+    /// The cost of going from a road driven at `from_mps` onto one driven at `to_mps`.
+    /// Speeding up is charged the whole excursion, up and back down again (the kinetic
+    /// energy bought, less what regeneration and the slower stretch give back when the
+    /// car slows again); slowing down costs nothing of its own. Every excursion above a
+    /// road's speed ends in a slowing (at the latest at the destination), so a path pays
+    /// each rise once, never a negative weight.
+    pub fn speed_change(&self, from_mps: f64, to_mps: f64) -> Penalty {
+        if to_mps <= from_mps {
+            return Penalty::default();
+        }
+        let (fi, ft) = locate(&SPEEDS_MPS, from_mps);
+        let (ti, tt) = locate(&SPEEDS_MPS, to_mps);
+        let n = SPEEDS_MPS.len();
+        let at = |f: usize, t: usize| self.change[f * n + t];
+        let row = |f: usize| Penalty::lerp(at(f, ti), at(f, ti + 1), tt);
+        Penalty::lerp(row(fi), row(fi + 1), ft)
     }
 }
 
@@ -531,12 +552,75 @@ impl PenaltyTable {
                 }
             }
         }
+        let change = speed_changes(driver, fresh)?;
         Ok(Self {
             corner,
             stop,
             yield_,
+            change,
         })
     }
+}
+
+/// Source energy per metre of cruising at `speed_mps` on the level.
+fn cruise_wh_per_m(fresh: &EnergyAccumulator, speed_mps: f64) -> f64 {
+    let mut acc = fresh.clone();
+    acc.step(1.0, speed_mps, speed_mps, 0.0, 0.0);
+    source_energy_wh(&acc.finish()) / speed_mps
+}
+
+/// Energy and time a change of cruise speed adds, against cruising at each speed on its
+/// own part of the road: a level road at `from` then at `to`, entered and left at speed.
+fn change_cost(
+    driver: &Driver,
+    fresh: &EnergyAccumulator,
+    from_mps: f64,
+    to_mps: f64,
+) -> Result<(f64, f64), RoutingError> {
+    let half_m = test_road(from_mps.max(to_mps), driver).length_m() / 2.0;
+    let road = Road {
+        segments: vec![
+            RoadSegment {
+                length_m: half_m,
+                speed_limit_mps: from_mps,
+                grade: 0.0,
+            },
+            RoadSegment {
+                length_m: half_m,
+                speed_limit_mps: to_mps,
+                grade: 0.0,
+            },
+        ],
+        stop_dwell_s: STOP_DWELL_S,
+        start_speed_mps: from_mps,
+        end_speed_mps: to_mps,
+        ..Road::default()
+    };
+    let (energy_wh, time_s) = drive_cost(&road, driver, fresh)?;
+    let cruise_wh = half_m * (cruise_wh_per_m(fresh, from_mps) + cruise_wh_per_m(fresh, to_mps));
+    let cruise_s = half_m / from_mps + half_m / to_mps;
+    Ok((energy_wh - cruise_wh, time_s - cruise_s))
+}
+
+/// The `[from][to]` table of [`PenaltyTable::speed_change`]: for each rise the cost of
+/// the rise and of the fall back, together, clamped at zero.
+fn speed_changes(
+    driver: &Driver,
+    fresh: &EnergyAccumulator,
+) -> Result<Vec<Penalty>, RoutingError> {
+    let n = SPEEDS_MPS.len();
+    let mut out = vec![Penalty::default(); n * n];
+    for (f, &from) in SPEEDS_MPS.iter().enumerate() {
+        for (t, &to) in SPEEDS_MPS.iter().enumerate().skip(f + 1) {
+            let (up_wh, up_s) = change_cost(driver, fresh, from, to)?;
+            let (down_wh, down_s) = change_cost(driver, fresh, to, from)?;
+            out[f * n + t] = Penalty {
+                energy_wh: (up_wh + down_wh).max(0.0),
+                time_s: (up_s + down_s).max(0.0),
+            };
+        }
+    }
+    Ok(out)
 }
 
 /// Per-vehicle+driver weights: per edge a fixed part (straight road, curves, yields) and
@@ -551,6 +635,10 @@ pub struct EnergyProfile {
     edge_stop_s: Vec<f32>,
     turn_wh: Vec<f32>,
     turn_s: Vec<f32>,
+    /// Per turn, the speed change onto the next edge ([`PenaltyTable::speed_change`]):
+    /// apart from the corner, since a stop does not pay it.
+    change_wh: Vec<f32>,
+    change_s: Vec<f32>,
     /// α of the height potential, and the Wh per metre of height it stands for (α·m·g).
     pub potential_alpha: f64,
     pub potential_wh_per_m: f64,
@@ -603,7 +691,9 @@ impl EnergyProfile {
             + self.edge_stop_wh.len()
             + self.edge_stop_s.len()
             + self.turn_wh.len()
-            + self.turn_s.len())
+            + self.turn_s.len()
+            + self.change_wh.len()
+            + self.change_s.len())
     }
 
     pub fn build(
@@ -723,9 +813,20 @@ impl EnergyProfile {
 
         let mut turn_wh = Vec::with_capacity(turns.len());
         let mut turn_s = Vec::with_capacity(turns.len());
+        let mut change_wh = Vec::with_capacity(turns.len());
+        let mut change_s = Vec::with_capacity(turns.len());
         for e in 0..n as u32 {
             let head = graph.edge_head[e as usize];
             for f in graph.out_edges(head) {
+                let change = if graph.has_flag(e, edge_flags::FERRY)
+                    || graph.has_flag(f, edge_flags::FERRY)
+                {
+                    Penalty::default()
+                } else {
+                    table.speed_change(edge_speed_mps(graph, e), edge_speed_mps(graph, f))
+                };
+                change_wh.push(change.energy_wh as f32);
+                change_s.push(change.time_s as f32);
                 let (angle, radius) = turns.turn(graph, e, f);
                 let p = if graph.has_flag(e, edge_flags::FERRY)
                     || graph.has_flag(f, edge_flags::FERRY)
@@ -757,6 +858,8 @@ impl EnergyProfile {
             edge_stop_s,
             turn_wh,
             turn_s,
+            change_wh,
+            change_s,
             potential_alpha: alpha,
             potential_wh_per_m: alpha * weight_per_m,
             clamped_edges,
@@ -856,9 +959,10 @@ impl ProfileWeighting<'_> {
         } else {
             1.0 - p
         };
+        let p_ = &self.profile;
         (
-            keep * f64::from(self.profile.turn_wh[i]),
-            keep * f64::from(self.profile.turn_s[i]),
+            keep * f64::from(p_.turn_wh[i]) + f64::from(p_.change_wh[i]),
+            keep * f64::from(p_.turn_s[i]) + f64::from(p_.change_s[i]),
         )
     }
 

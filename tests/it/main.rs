@@ -21,6 +21,7 @@ mod curves_real_bends;
 mod deploy_files;
 mod drives_random_paths;
 mod elevation_real;
+mod energy_agreement;
 mod ev_range;
 mod extracts;
 mod fleet_http;
