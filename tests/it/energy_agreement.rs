@@ -14,7 +14,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use crate::common::{MALTA_PAIRS, malta_engine};
-use ecoroute::graph::build::{BuildOptions, NoProgress, build_from_file};
+use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::weights::{ProfileCost, ProfileWeighting, edge_rise_m};
 use ecoroute::routing::{CandidateKind, Include, RouteEngine, RouteRequest, ScoredRoute};
@@ -95,7 +95,10 @@ fn run_pairs(engine: &RouteEngine, pairs: &[([f64; 2], [f64; 2])], vehicle: &str
         let Ok(scored) = engine.scored_candidates(&req) else {
             continue;
         };
-        let Some(own) = scored.iter().find(|r| r.kinds.contains(&CandidateKind::Energy)) else {
+        let Some(own) = scored
+            .iter()
+            .find(|r| r.kinds.contains(&CandidateKind::Energy))
+        else {
             continue;
         };
         let best = scored
