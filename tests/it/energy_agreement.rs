@@ -30,6 +30,8 @@ struct Tally {
     agree: usize,
     /// Per pair, (energy path − best) / best.
     misses: Vec<f64>,
+    /// Per pair, energy path − best, Wh.
+    misses_wh: Vec<f64>,
     winners: BTreeMap<String, usize>,
     /// Per candidate, weights' estimate / scored energy (both with the potential added).
     estimate_ratio: Vec<f64>,
@@ -49,7 +51,8 @@ impl Tally {
         let missed: Vec<f64> = self.misses.iter().copied().filter(|&m| m > 0.0).collect();
         eprintln!(
             "{label}: energy path is the least-energy candidate in {}/{} pairs ({:.1} %); \
-             miss mean {:.2} %, median of misses {:.2} %, worst {:.2} %; over 2 %: {}; \
+             miss mean {:.2} %, median of misses {:.2} %, worst {:.2} % ({:.0} Wh; worst \
+             {:.0} Wh); over 2 %: {}; \
              winners {:?}; weights/scored energy p10 {:.3} median {:.3} p90 {:.3}",
             self.agree,
             self.pairs,
@@ -57,6 +60,12 @@ impl Tally {
             100.0 * mean,
             100.0 * Self::quantile(&missed, 0.5),
             100.0 * Self::quantile(&self.misses, 1.0),
+            self.misses
+                .iter()
+                .zip(&self.misses_wh)
+                .max_by(|a, b| a.0.total_cmp(b.0))
+                .map_or(0.0, |(_, &wh)| wh),
+            Self::quantile(&self.misses_wh, 1.0),
             self.misses.iter().filter(|&&m| m > 0.02).count(),
             self.winners,
             Self::quantile(&self.estimate_ratio, 0.1),
@@ -111,6 +120,9 @@ fn run_pairs(engine: &RouteEngine, pairs: &[([f64; 2], [f64; 2])], vehicle: &str
             tally.agree += 1;
         }
         tally.misses.push(miss.max(0.0));
+        tally
+            .misses_wh
+            .push((own.energy_wh - best.energy_wh).max(0.0));
         *tally.winners.entry(kinds_label(best)).or_default() += 1;
         let w = ProfileWeighting {
             graph: &g,

@@ -114,6 +114,13 @@ struct Snapped {
     endpoints: Vec<Endpoint>,
 }
 
+/// The scored candidates of one request, before ranking.
+struct Gathered {
+    candidates: Vec<Candidate>,
+    scored: Vec<ScoredRoute>,
+    waypoints: Vec<SnappedWaypoint>,
+}
+
 /// One candidate: a path per leg and the searches that found it.
 struct Candidate {
     legs: Vec<EdgePath>,
@@ -597,7 +604,11 @@ impl RouteEngine {
     /// Ranked routes for `req`: the best by its objective and up to `req.alternatives`
     /// others, each synthesized and scored. Snap → cost → search → merge → score → rank.
     pub fn route(&self, req: &RouteRequest) -> Result<RouteResponse, RoutingError> {
-        let (candidates, scored, waypoints) = self.gather(req)?;
+        let Gathered {
+            candidates,
+            scored,
+            waypoints,
+        } = self.gather(req)?;
         let routes = rank(&self.graph, req, &candidates, scored);
         Ok(RouteResponse { routes, waypoints })
     }
@@ -607,14 +618,11 @@ impl RouteEngine {
     /// measures how well the search weights agree with the scored drives
     /// (tests/it/energy_agreement.rs).
     pub fn scored_candidates(&self, req: &RouteRequest) -> Result<Vec<ScoredRoute>, RoutingError> {
-        Ok(self.gather(req)?.1)
+        Ok(self.gather(req)?.scored)
     }
 
     /// Snap → cost → search → merge → score.
-    fn gather(
-        &self,
-        req: &RouteRequest,
-    ) -> Result<(Vec<Candidate>, Vec<ScoredRoute>, Vec<SnappedWaypoint>), RoutingError> {
+    fn gather(&self, req: &RouteRequest) -> Result<Gathered, RoutingError> {
         self.check_request(req)?;
         let snapped = self.snap_waypoints(req)?;
         let profile_id = profile_key(&req.vehicle, &req.driver)?;
@@ -633,7 +641,11 @@ impl RouteEngine {
         let candidates = merge_identical(found);
         let waypoints: Vec<SnappedWaypoint> = snapped.iter().map(|s| s.waypoint).collect();
         let scored = self.score_candidates(req, &candidates, &waypoints)?;
-        Ok((candidates, scored, waypoints))
+        Ok(Gathered {
+            candidates,
+            scored,
+            waypoints,
+        })
     }
 
     /// Snaps every waypoint; two consecutive ones at the same place are refused.

@@ -23,6 +23,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::elevation::profile::MAX_GRADE;
 use crate::geometry::geodesy::{Plane, haversine_m, point_along};
 use crate::geometry::turns::turn_between;
 use crate::graph::chains::continuation;
@@ -334,7 +335,8 @@ fn lay_out(graph: &RoadGraph, legs: &[EdgePath]) -> (Vec<Vec<Section>>, Vec<f64>
                         let run = haversine_m(w[0], w[1]);
                         let (a, b) = (walked.max(from_m), (walked + run).min(to_m));
                         if b > a && run > 0.0 {
-                            let grade = (f64::from(hh[1] - hh[0]) / run).clamp(-0.45, 0.45);
+                            let grade =
+                                (f64::from(hh[1] - hh[0]) / run).clamp(-MAX_GRADE, MAX_GRADE);
                             drive.push_segment(b - a, v, grade);
                         }
                         walked += run;

@@ -14,6 +14,12 @@
 //!   synthesizing (`synth::plan`) and scoring (`synth::score`) short roads with and without
 //!   the event, once per (vehicle, driver). Penalties are clamped at zero: slowing can save
 //!   a little aerodynamic energy at speed, but a search weight must not reward an event.
+//! - Speed changes: a turn onto a road driven faster costs the whole excursion, the rise
+//!   and the fall back, against cruising at each speed ([`PenaltyTable::speed_change`]);
+//!   a turn onto a slower road costs nothing of its own. Without it a path that climbs
+//!   onto a fast road paid nothing for the kinetic energy it bought, and the search
+//!   preferred fast detours the scored drive does not (docs/model.md, "Energy weights
+//!   against the drive").
 //! - Downhill and regeneration: straight-road energy can be negative on a descent. The
 //!   weights use a height potential (Johnson reweighting): `w'(e) = w(e) − α·m·g·Δh(e)`,
 //!   with `α` the least factor that makes every edge non-negative. A path's reduced cost
@@ -29,6 +35,7 @@
 
 use std::collections::HashMap;
 
+use crate::elevation::profile::MAX_GRADE;
 use crate::geometry::geodesy::{LocalProjection, Plane, point_along};
 use crate::geometry::turns::{
     CORNER_TANGENT_MAX_M, HEADING_LOOK_M, MIN_TURN_RADIUS_M, STRAIGHT_RADIUS_M,
@@ -752,7 +759,7 @@ impl EnergyProfile {
                             continue;
                         }
                         let dh = f64::from(h[1] - h[0]);
-                        let grade = (dh / run).clamp(-0.5, 0.5);
+                        let grade = (dh / run).clamp(-MAX_GRADE, MAX_GRADE);
                         wh += cruise.wh_per_m(v, grade) * run;
                         rise += dh;
                     }
@@ -775,7 +782,7 @@ impl EnergyProfile {
                 wh += p.energy_wh;
                 time += p.time_s;
             }
-            let stop = table.stop(v);
+            let stop = table.stop(v.min(approach_mps(graph, driver, &prev, e)));
             raw_wh.push(wh);
             rise_m.push(rise);
             edge_fixed_s.push(time as f32);
@@ -838,7 +845,9 @@ impl EnergyProfile {
                 } else if angle.abs() < MIN_CORNER_ANGLE_DEG || turns.is_through(graph, e, f) {
                     Penalty::default()
                 } else {
-                    let v = edge_speed_mps(graph, e).min(edge_speed_mps(graph, f));
+                    let v = edge_speed_mps(graph, e)
+                        .min(edge_speed_mps(graph, f))
+                        .min(approach_mps(graph, driver, &prev, e));
                     table.corner(v, radius, angle)
                 };
                 turn_wh.push(p.energy_wh as f32);
@@ -863,6 +872,31 @@ impl EnergyProfile {
             accessory_w,
         })
     }
+}
+
+/// Edges of the same road followed back when measuring the run-up to an edge's end.
+const APPROACH_EDGES: usize = 3;
+
+/// The fastest the car can be going at the end of edge `e` when it came out of the
+/// intersection (or stop control) that began its road at rest or at a crawl: `√(a·run)`,
+/// accelerating over half the run and braking over the other half at the driver's
+/// mean acceleration (half the peak: the jerk-limited ramps take the rest). The run is
+/// the edge and up to [`APPROACH_EDGES`] edges of the same road before it with no
+/// control between. The look-up table prices a stop or corner from the road's limit;
+/// on the short edges of a town the car never reaches it, and a stop there costs what
+/// it costs from this speed.
+fn approach_mps(graph: &RoadGraph, driver: &Driver, prev: &[u32], e: u32) -> f64 {
+    let mut run_m = f64::from(graph.edge_length_m[e as usize]);
+    let mut at = e;
+    for _ in 0..APPROACH_EDGES {
+        let p = prev[at as usize];
+        if p == NO_EDGE || graph.edge_end_control[p as usize] != StopControl::None {
+            break;
+        }
+        run_m += f64::from(graph.edge_length_m[p as usize]);
+        at = p;
+    }
+    (0.5 * driver.accel_peak_mps2 * run_m).sqrt()
 }
 
 /// Pieces of one bend on consecutive edges meet at the node within this.
