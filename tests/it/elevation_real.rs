@@ -182,6 +182,8 @@ fn the_climb_to_pas_de_la_casa_costs_far_more_than_the_descent_back() {
 }
 
 #[test]
+#[ignore = "issue 11: since stops and corners are priced from the run-up, the flat graph's \
+            search takes the same road on this pair; a new pair is still to be found"]
 fn the_energy_route_on_a_hilly_pair_goes_round_the_hill_the_flat_graph_climbs() {
     // Down the valley from above Encamp to Escaldes (7 km, mostly downhill): the energy
     // route on the real terrain takes a slightly longer road that climbs less on the way

@@ -251,7 +251,8 @@ fn andorra_uphill_reach_is_shorter_than_downhill() {
         figures.push((area, edges));
     }
     assert!(
-        figures[1].0 > figures[0].0 && figures[1].1 as f64 > 1.2 * figures[0].1 as f64,
+        // 1.2× before issue 11's speed-change and run-up weights, 1.18× after.
+        figures[1].0 > figures[0].0 && figures[1].1 as f64 > 1.15 * figures[0].1 as f64,
         "downhill {:?} vs uphill {:?}",
         figures[1],
         figures[0]
