@@ -118,6 +118,13 @@ pub(super) struct Snapped {
     pub(super) endpoints: Vec<Endpoint>,
 }
 
+/// The scored candidates of one request, before ranking.
+struct Gathered {
+    candidates: Vec<Candidate>,
+    scored: Vec<ScoredRoute>,
+    waypoints: Vec<SnappedWaypoint>,
+}
+
 /// Points snapped once ([`RouteEngine::snap_points`]) for matrices that share them.
 #[derive(Debug, Clone)]
 pub struct SnappedPoints(Vec<Snapped>);
@@ -615,6 +622,25 @@ impl RouteEngine {
     /// Ranked routes for `req`: the best by its objective and up to `req.alternatives`
     /// others, each synthesized and scored. Snap → cost → search → merge → score → rank.
     pub fn route(&self, req: &RouteRequest) -> Result<RouteResponse, RoutingError> {
+        let Gathered {
+            candidates,
+            scored,
+            waypoints,
+        } = self.gather(req)?;
+        let routes = rank(&self.graph, req, &candidates, scored);
+        Ok(RouteResponse { routes, waypoints })
+    }
+
+    /// Every candidate path of `req`, synthesized and scored, unranked (each with the
+    /// kinds of search that found it): what [`RouteEngine::route`] ranks. On its own it
+    /// measures how well the search weights agree with the scored drives
+    /// (tests/it/energy_agreement.rs).
+    pub fn scored_candidates(&self, req: &RouteRequest) -> Result<Vec<ScoredRoute>, RoutingError> {
+        Ok(self.gather(req)?.scored)
+    }
+
+    /// Snap → cost → search → merge → score.
+    fn gather(&self, req: &RouteRequest) -> Result<Gathered, RoutingError> {
         self.check_request(req)?;
         let snapped = self.snap_waypoints(req)?;
         let profile_id = profile_key(&req.vehicle, &req.driver)?;
@@ -633,8 +659,11 @@ impl RouteEngine {
         let candidates = merge_identical(found);
         let waypoints: Vec<SnappedWaypoint> = snapped.iter().map(|s| s.waypoint).collect();
         let scored = self.score_candidates(req, &candidates, &waypoints)?;
-        let routes = rank(&self.graph, req, &candidates, scored);
-        Ok(RouteResponse { routes, waypoints })
+        Ok(Gathered {
+            candidates,
+            scored,
+            waypoints,
+        })
     }
 
     /// Snaps every waypoint; two consecutive ones at the same place are refused.

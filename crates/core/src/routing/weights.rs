@@ -14,6 +14,12 @@
 //!   synthesizing (`synth::plan`) and scoring (`synth::score`) short roads with and without
 //!   the event, once per (vehicle, driver). Penalties are clamped at zero: slowing can save
 //!   a little aerodynamic energy at speed, but a search weight must not reward an event.
+//! - Speed changes: a turn onto a road driven faster costs the whole excursion, the rise
+//!   and the fall back, against cruising at each speed ([`PenaltyTable::speed_change`]);
+//!   a turn onto a slower road costs nothing of its own. Without it a path that climbs
+//!   onto a fast road paid nothing for the kinetic energy it bought, and the search
+//!   preferred fast detours the scored drive does not (docs/model.md, "Energy weights
+//!   against the drive").
 //! - Downhill and regeneration: straight-road energy can be negative on a descent. The
 //!   weights use a height potential (Johnson reweighting): `w'(e) = w(e) − α·m·g·Δh(e)`,
 //!   with `α` the least factor that makes every edge non-negative. A path's reduced cost
@@ -29,6 +35,7 @@
 
 use std::collections::HashMap;
 
+use crate::elevation::profile::MAX_GRADE;
 use crate::geometry::geodesy::{LocalProjection, Plane, point_along};
 use crate::geometry::turns::{
     CORNER_TANGENT_MAX_M, HEADING_LOOK_M, MIN_TURN_RADIUS_M, STRAIGHT_RADIUS_M,
@@ -326,6 +333,9 @@ pub struct PenaltyTable {
     corner: Vec<Penalty>,
     stop: Vec<Penalty>,
     yield_: Vec<Penalty>,
+    /// `[from][to]`: changing the cruise speed from one speed bin to a faster one and
+    /// back again, against cruising at each (see [`PenaltyTable::speed_change`]).
+    change: Vec<Penalty>,
 }
 
 impl PenaltyTable {
@@ -377,6 +387,24 @@ impl PenaltyTable {
     /// Slowing to [`YIELD_SPEED_MPS`] over [`YIELD_ZONE_M`].
     pub fn yield_at(&self, speed_mps: f64) -> Penalty {
         Self::by_speed(&self.yield_, speed_mps)
+    }
+
+    /// The cost of going from a road driven at `from_mps` onto one driven at `to_mps`.
+    /// Speeding up is charged the whole excursion, up and back down again (the kinetic
+    /// energy bought, less what regeneration and the slower stretch give back when the
+    /// car slows again); slowing down costs nothing of its own. Every excursion above a
+    /// road's speed ends in a slowing (at the latest at the destination), so a path pays
+    /// each rise once, never a negative weight.
+    pub fn speed_change(&self, from_mps: f64, to_mps: f64) -> Penalty {
+        if to_mps <= from_mps {
+            return Penalty::default();
+        }
+        let (fi, ft) = locate(&SPEEDS_MPS, from_mps);
+        let (ti, tt) = locate(&SPEEDS_MPS, to_mps);
+        let n = SPEEDS_MPS.len();
+        let at = |f: usize, t: usize| self.change[f * n + t];
+        let row = |f: usize| Penalty::lerp(at(f, ti), at(f, ti + 1), tt);
+        Penalty::lerp(row(fi), row(fi + 1), ft)
     }
 }
 
@@ -531,12 +559,72 @@ impl PenaltyTable {
                 }
             }
         }
+        let change = speed_changes(driver, fresh)?;
         Ok(Self {
             corner,
             stop,
             yield_,
+            change,
         })
     }
+}
+
+/// Source energy per metre of cruising at `speed_mps` on the level.
+fn cruise_wh_per_m(fresh: &EnergyAccumulator, speed_mps: f64) -> f64 {
+    let mut acc = fresh.clone();
+    acc.step(1.0, speed_mps, speed_mps, 0.0, 0.0);
+    source_energy_wh(&acc.finish()) / speed_mps
+}
+
+/// Energy and time a change of cruise speed adds, against cruising at each speed on its
+/// own part of the road: a level road at `from` then at `to`, entered and left at speed.
+fn change_cost(
+    driver: &Driver,
+    fresh: &EnergyAccumulator,
+    from_mps: f64,
+    to_mps: f64,
+) -> Result<(f64, f64), RoutingError> {
+    let half_m = test_road(from_mps.max(to_mps), driver).length_m() / 2.0;
+    let road = Road {
+        segments: vec![
+            RoadSegment {
+                length_m: half_m,
+                speed_limit_mps: from_mps,
+                grade: 0.0,
+            },
+            RoadSegment {
+                length_m: half_m,
+                speed_limit_mps: to_mps,
+                grade: 0.0,
+            },
+        ],
+        stop_dwell_s: STOP_DWELL_S,
+        start_speed_mps: from_mps,
+        end_speed_mps: to_mps,
+        ..Road::default()
+    };
+    let (energy_wh, time_s) = drive_cost(&road, driver, fresh)?;
+    let cruise_wh = half_m * (cruise_wh_per_m(fresh, from_mps) + cruise_wh_per_m(fresh, to_mps));
+    let cruise_s = half_m / from_mps + half_m / to_mps;
+    Ok((energy_wh - cruise_wh, time_s - cruise_s))
+}
+
+/// The `[from][to]` table of [`PenaltyTable::speed_change`]: for each rise the cost of
+/// the rise and of the fall back, together, clamped at zero.
+fn speed_changes(driver: &Driver, fresh: &EnergyAccumulator) -> Result<Vec<Penalty>, RoutingError> {
+    let n = SPEEDS_MPS.len();
+    let mut out = vec![Penalty::default(); n * n];
+    for (f, &from) in SPEEDS_MPS.iter().enumerate() {
+        for (t, &to) in SPEEDS_MPS.iter().enumerate().skip(f + 1) {
+            let (up_wh, up_s) = change_cost(driver, fresh, from, to)?;
+            let (down_wh, down_s) = change_cost(driver, fresh, to, from)?;
+            out[f * n + t] = Penalty {
+                energy_wh: (up_wh + down_wh).max(0.0),
+                time_s: (up_s + down_s).max(0.0),
+            };
+        }
+    }
+    Ok(out)
 }
 
 /// Per-vehicle+driver weights: per edge a fixed part (straight road, curves, yields) and
@@ -551,6 +639,10 @@ pub struct EnergyProfile {
     edge_stop_s: Vec<f32>,
     turn_wh: Vec<f32>,
     turn_s: Vec<f32>,
+    /// Per turn, the speed change onto the next edge ([`PenaltyTable::speed_change`]):
+    /// apart from the corner, since a stop does not pay it.
+    change_wh: Vec<f32>,
+    change_s: Vec<f32>,
     /// α of the height potential, and the Wh per metre of height it stands for (α·m·g).
     pub potential_alpha: f64,
     pub potential_wh_per_m: f64,
@@ -603,7 +695,9 @@ impl EnergyProfile {
             + self.edge_stop_wh.len()
             + self.edge_stop_s.len()
             + self.turn_wh.len()
-            + self.turn_s.len())
+            + self.turn_s.len()
+            + self.change_wh.len()
+            + self.change_s.len())
     }
 
     pub fn build(
@@ -665,7 +759,7 @@ impl EnergyProfile {
                             continue;
                         }
                         let dh = f64::from(h[1] - h[0]);
-                        let grade = (dh / run).clamp(-0.5, 0.5);
+                        let grade = (dh / run).clamp(-MAX_GRADE, MAX_GRADE);
                         wh += cruise.wh_per_m(v, grade) * run;
                         rise += dh;
                     }
@@ -688,7 +782,7 @@ impl EnergyProfile {
                 wh += p.energy_wh;
                 time += p.time_s;
             }
-            let stop = table.stop(v);
+            let stop = table.stop(v.min(approach_mps(graph, driver, &prev, e)));
             raw_wh.push(wh);
             rise_m.push(rise);
             edge_fixed_s.push(time as f32);
@@ -723,9 +817,20 @@ impl EnergyProfile {
 
         let mut turn_wh = Vec::with_capacity(turns.len());
         let mut turn_s = Vec::with_capacity(turns.len());
+        let mut change_wh = Vec::with_capacity(turns.len());
+        let mut change_s = Vec::with_capacity(turns.len());
         for e in 0..n as u32 {
             let head = graph.edge_head[e as usize];
             for f in graph.out_edges(head) {
+                let change = if graph.has_flag(e, edge_flags::FERRY)
+                    || graph.has_flag(f, edge_flags::FERRY)
+                {
+                    Penalty::default()
+                } else {
+                    table.speed_change(edge_speed_mps(graph, e), edge_speed_mps(graph, f))
+                };
+                change_wh.push(change.energy_wh as f32);
+                change_s.push(change.time_s as f32);
                 let (angle, radius) = turns.turn(graph, e, f);
                 let p = if graph.has_flag(e, edge_flags::FERRY)
                     || graph.has_flag(f, edge_flags::FERRY)
@@ -740,7 +845,9 @@ impl EnergyProfile {
                 } else if angle.abs() < MIN_CORNER_ANGLE_DEG || turns.is_through(graph, e, f) {
                     Penalty::default()
                 } else {
-                    let v = edge_speed_mps(graph, e).min(edge_speed_mps(graph, f));
+                    let v = edge_speed_mps(graph, e)
+                        .min(edge_speed_mps(graph, f))
+                        .min(approach_mps(graph, driver, &prev, e));
                     table.corner(v, radius, angle)
                 };
                 turn_wh.push(p.energy_wh as f32);
@@ -757,12 +864,39 @@ impl EnergyProfile {
             edge_stop_s,
             turn_wh,
             turn_s,
+            change_wh,
+            change_s,
             potential_alpha: alpha,
             potential_wh_per_m: alpha * weight_per_m,
             clamped_edges,
             accessory_w,
         })
     }
+}
+
+/// Edges of the same road followed back when measuring the run-up to an edge's end.
+const APPROACH_EDGES: usize = 3;
+
+/// The fastest the car can be going at the end of edge `e` when it came out of the
+/// intersection (or stop control) that began its road at rest or at a crawl: `√(a·run)`,
+/// accelerating over half the run and braking over the other half at the driver's
+/// mean acceleration (half the peak: the jerk-limited ramps take the rest). The run is
+/// the edge and up to [`APPROACH_EDGES`] edges of the same road before it with no
+/// control between. The look-up table prices a stop or corner from the road's limit;
+/// on the short edges of a town the car never reaches it, and a stop there costs what
+/// it costs from this speed.
+fn approach_mps(graph: &RoadGraph, driver: &Driver, prev: &[u32], e: u32) -> f64 {
+    let mut run_m = f64::from(graph.edge_length_m[e as usize]);
+    let mut at = e;
+    for _ in 0..APPROACH_EDGES {
+        let p = prev[at as usize];
+        if p == NO_EDGE || graph.edge_end_control[p as usize] != StopControl::None {
+            break;
+        }
+        run_m += f64::from(graph.edge_length_m[p as usize]);
+        at = p;
+    }
+    (0.5 * driver.accel_peak_mps2 * run_m).sqrt()
 }
 
 /// Pieces of one bend on consecutive edges meet at the node within this.
@@ -856,9 +990,10 @@ impl ProfileWeighting<'_> {
         } else {
             1.0 - p
         };
+        let p_ = &self.profile;
         (
-            keep * f64::from(self.profile.turn_wh[i]),
-            keep * f64::from(self.profile.turn_s[i]),
+            keep * f64::from(p_.turn_wh[i]) + f64::from(p_.change_wh[i]),
+            keep * f64::from(p_.turn_s[i]) + f64::from(p_.change_s[i]),
         )
     }
 
