@@ -88,7 +88,7 @@ fn check_graph(g: &RoadGraph) -> Result<(), String> {
     g.validate()
 }
 
-fn invalid(field: &'static str, reason: impl Into<String>) -> RoutingError {
+pub(super) fn invalid(field: &'static str, reason: impl Into<String>) -> RoutingError {
     RoutingError::InvalidParameter {
         field,
         reason: reason.into(),
@@ -107,12 +107,15 @@ fn check_coordinate(index: usize, [lon, lat]: [f64; 2]) -> Result<(), RoutingErr
     }
 }
 
+/// Per source, per target: `(time s, distance m, energy Wh)`, `None` where unreachable.
+pub(super) type TableRows = Vec<Vec<Option<(f64, f64, f64)>>>;
+
 /// A snapped waypoint with the endpoints the search starts or ends at (both directions
 /// of a two-way road).
 #[derive(Debug, Clone)]
-struct Snapped {
-    waypoint: SnappedWaypoint,
-    endpoints: Vec<Endpoint>,
+pub(super) struct Snapped {
+    pub(super) waypoint: SnappedWaypoint,
+    pub(super) endpoints: Vec<Endpoint>,
 }
 
 /// The scored candidates of one request, before ranking.
@@ -203,7 +206,7 @@ impl RouteEngine {
         &self.cch
     }
 
-    fn time_weighting(&self) -> TimeWeighting<'_> {
+    pub(super) fn time_weighting(&self) -> TimeWeighting<'_> {
         TimeWeighting {
             graph: &self.graph,
             turns: &self.turns,
@@ -268,12 +271,12 @@ impl RouteEngine {
         )
     }
 
-    fn with_space<T>(&self, f: impl FnOnce(&mut CchSpace) -> T) -> T {
+    pub(super) fn with_space<T>(&self, f: impl FnOnce(&mut CchSpace) -> T) -> T {
         self.spaces.with(&self.cch, f)
     }
 
     /// Snaps `lonlat` to the nearest drivable (non-ferry) road within `radius_m`.
-    fn snap_one(
+    pub(super) fn snap_one(
         &self,
         index: usize,
         lonlat: [f64; 2],
@@ -410,7 +413,7 @@ impl RouteEngine {
             .collect())
     }
 
-    fn check_request(&self, req: &RouteRequest) -> Result<(), RoutingError> {
+    pub(super) fn check_request(&self, req: &RouteRequest) -> Result<(), RoutingError> {
         if req.waypoints.len() < 2 {
             return Err(RoutingError::TooFewWaypoints {
                 got: req.waypoints.len(),
@@ -475,7 +478,7 @@ impl RouteEngine {
         Ok(())
     }
 
-    fn snap_all(
+    pub(super) fn snap_all(
         &self,
         points: &[[f64; 2]],
         radius_m: f64,
@@ -489,7 +492,7 @@ impl RouteEngine {
     }
 
     /// One best path per leg under `w` (customized as `metric`).
-    fn legs_under<W: Weighting>(
+    pub(super) fn legs_under<W: Weighting>(
         &self,
         (metric, w): (&Metric, &W),
         snapped: &[Snapped],
@@ -786,6 +789,7 @@ impl RouteEngine {
             departure_soc,
             policy: req.signals,
             include: req.include,
+            charge_at: &[],
         };
         let memo = DriveMemo::default();
         candidates
@@ -799,6 +803,62 @@ impl RouteEngine {
                 Ok(r)
             })
             .collect()
+    }
+
+    /// `(time, distance, energy)` from every source set to every target set along the
+    /// time-fastest path: the matrix's bucket table (energy: the profile's edge energies
+    /// with the height potential added back, signals at the expected policy).
+    pub(super) fn fastest_table(
+        &self,
+        vehicle: &Vehicle,
+        driver: &Driver,
+        source_sets: &[Vec<Endpoint>],
+        targets: Vec<Vec<Endpoint>>,
+    ) -> Result<TableRows, RoutingError> {
+        let profile_id = profile_key(vehicle, driver)?;
+        let profile = self.profile(vehicle, driver)?;
+        let g = &*self.graph;
+        let time_w = self.time_weighting();
+        let payload = MatrixPayload {
+            graph: g,
+            energy: ProfileWeighting {
+                graph: g,
+                turns: &self.turns,
+                profile: &profile,
+                policy: SignalPolicy::default(),
+                cost: ProfileCost::Energy,
+            },
+            potential_wh_per_m: profile.potential_wh_per_m,
+        };
+        let table = self
+            .tables
+            .get_or_try_build::<std::convert::Infallible>(
+                &format!("table {profile_id}"),
+                false,
+                || {
+                    let started = std::time::Instant::now();
+                    let t = self.cch.customize_table(g, &time_w, &payload);
+                    tracing::info!(
+                        metric = "time with distance and energy",
+                        ms = started.elapsed().as_secs_f64() * 1e3,
+                        "customized"
+                    );
+                    Ok(t)
+                },
+                TableMetric::bytes,
+            )
+            .unwrap_or_else(|never| match never {});
+        let buckets = self.destination_buckets(&profile_id, &table, &time_w, &payload, targets);
+        Ok(
+            table::rows(&self.cch, &table, &time_w, &payload, &buckets, source_sets)
+                .into_iter()
+                .map(|row| {
+                    row.into_iter()
+                        .map(|c| c.map(|(t, [d, e])| (t, d, e)))
+                        .collect()
+                })
+                .collect(),
+        )
     }
 
     /// Time, distance and energy from every source to every destination along the
@@ -869,53 +929,10 @@ impl RouteEngine {
         sources: &[Snapped],
         destinations: &[Snapped],
     ) -> Result<MatrixResponse, RoutingError> {
-        let profile_id = profile_key(&req.vehicle, &req.driver)?;
-        let profile = self.profile(&req.vehicle, &req.driver)?;
-        let g = &*self.graph;
-        let time_w = self.time_weighting();
-        let payload = MatrixPayload {
-            graph: g,
-            energy: ProfileWeighting {
-                graph: g,
-                turns: &self.turns,
-                profile: &profile,
-                policy: SignalPolicy::default(),
-                cost: ProfileCost::Energy,
-            },
-            potential_wh_per_m: profile.potential_wh_per_m,
-        };
-        let table = self
-            .tables
-            .get_or_try_build::<std::convert::Infallible>(
-                &format!("table {profile_id}"),
-                false,
-                || {
-                    let started = std::time::Instant::now();
-                    let t = self.cch.customize_table(g, &time_w, &payload);
-                    tracing::info!(
-                        metric = "time with distance and energy",
-                        ms = started.elapsed().as_secs_f64() * 1e3,
-                        "customized"
-                    );
-                    Ok(t)
-                },
-                TableMetric::bytes,
-            )
-            .unwrap_or_else(|never| match never {});
         let source_sets: Vec<Vec<Endpoint>> = sources.iter().map(|s| s.endpoints.clone()).collect();
         let targets: Vec<Vec<Endpoint>> =
             destinations.iter().map(|d| d.endpoints.clone()).collect();
-        let buckets =
-            self.destination_buckets(&profile_id, &table, &time_w, &payload, targets.clone());
-        let rows: Vec<Vec<Option<(f64, f64, f64)>>> =
-            table::rows(&self.cch, &table, &time_w, &payload, &buckets, &source_sets)
-                .into_iter()
-                .map(|row| {
-                    row.into_iter()
-                        .map(|c| c.map(|(t, [d, e])| (t, d, e)))
-                        .collect()
-                })
-                .collect();
+        let rows = self.fastest_table(&req.vehicle, &req.driver, &source_sets, targets.clone())?;
         let pick = |k: usize| -> Vec<Vec<Option<f64>>> {
             rows.iter()
                 .map(|row| {
