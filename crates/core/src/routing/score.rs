@@ -133,18 +133,21 @@ impl Drive {
     /// The synthesis road: `stop_signals` chooses the signals' outcome, `corners` whether
     /// the corners are kept.
     fn road(&self, stop_signals: bool, corners: bool) -> Road {
-        let length_m = self.length_m();
         let mut segments = self.segments.clone();
-        let mut stops_at_m = Vec::new();
-        for c in &self.controls {
-            if c.kind == StopControl::Stop || (stop_signals && is_signal(c.kind)) {
-                stops_at_m.push(c.at_m.clamp(0.0, length_m));
-            } else if is_yield(c.kind) {
-                let from = (c.at_m - YIELD_ZONE_M / 2.0).max(0.0);
-                let to = (c.at_m + YIELD_ZONE_M / 2.0).min(length_m);
-                cap_speed(&mut segments, from, to, YIELD_SPEED_MPS);
-            }
+        for c in self.controls.iter().filter(|c| is_yield(c.kind)) {
+            let from = (c.at_m - YIELD_ZONE_M / 2.0).max(0.0);
+            let to = (c.at_m + YIELD_ZONE_M / 2.0).min(self.length_m());
+            cap_speed(&mut segments, from, to, YIELD_SPEED_MPS);
         }
+        // Splitting segments for the slow zones changes their sum in the last bits: the
+        // positions below are clamped to the road as synthesis will measure it.
+        let length_m: f64 = segments.iter().map(|s| s.length_m).sum();
+        let stops_at_m = self
+            .controls
+            .iter()
+            .filter(|c| c.kind == StopControl::Stop || (stop_signals && is_signal(c.kind)))
+            .map(|c| c.at_m.clamp(0.0, length_m))
+            .collect();
         Road {
             segments,
             // Positions are sums of f64 pieces measured edge by edge, so a corner at an
