@@ -39,6 +39,11 @@ pub struct Limits {
     pub default_snap_radius_m: f64,
     /// Largest snapping radius a request may ask for.
     pub max_snap_radius_m: f64,
+    /// Snapping radius of the OSRM endpoints when `radiuses` names none: osrm-routed has
+    /// no limit, so this is large enough that an OSRM client gets a route wherever
+    /// osrm-routed gives one (a point on an island a clipped extract's build dropped
+    /// snaps to the nearest connected road).
+    pub osrm_snap_radius_m: f64,
     /// Most features in one map overlay answer.
     pub max_features: usize,
 }
@@ -58,6 +63,7 @@ impl Default for Limits {
             max_cycle_samples: 100_000,
             default_snap_radius_m: 500.0,
             max_snap_radius_m: 5_000.0,
+            osrm_snap_radius_m: 5_000.0,
             max_features: 10_000,
         }
     }

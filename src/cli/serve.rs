@@ -83,6 +83,9 @@ pub struct Args {
     /// Largest snapping radius a request may ask for, metres.
     #[arg(long, env = "ECOROUTE_MAX_SNAP_RADIUS_M", default_value_t = Limits::default().max_snap_radius_m)]
     pub max_snap_radius_m: f64,
+    /// Snapping radius of the OSRM endpoints when `radiuses` names none, metres.
+    #[arg(long, env = "ECOROUTE_OSRM_SNAP_RADIUS_M", default_value_t = Limits::default().osrm_snap_radius_m)]
+    pub osrm_snap_radius_m: f64,
     /// Most features in one /v1/map/features answer.
     #[arg(long, env = "ECOROUTE_MAX_FEATURES", default_value_t = Limits::default().max_features)]
     pub max_features: usize,
@@ -140,6 +143,13 @@ impl Args {
                 self.max_snap_radius_m
             );
         }
+        if !(self.osrm_snap_radius_m > 0.0 && self.osrm_snap_radius_m <= self.max_snap_radius_m) {
+            bail!(
+                "--osrm-snap-radius-m must be in (0, --max-snap-radius-m ({})], got {}",
+                self.max_snap_radius_m,
+                self.osrm_snap_radius_m
+            );
+        }
         if self.max_in_flight == 0 {
             bail!("--max-in-flight must be at least 1");
         }
@@ -158,6 +168,7 @@ impl Args {
             max_cycle_samples: self.max_cycle_samples,
             default_snap_radius_m: self.snap_radius_m,
             max_snap_radius_m: self.max_snap_radius_m,
+            osrm_snap_radius_m: self.osrm_snap_radius_m,
             max_features: self.max_features,
         })
     }

@@ -5,8 +5,8 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
-use crate::geometry::geodesy::haversine_m;
-use crate::geometry::snap::{SnapError, SnapIndex};
+use crate::geometry::geodesy::{bearing_deg, haversine_m};
+use crate::geometry::snap::{Snap, SnapError, SnapIndex};
 use crate::graph::{NO_EDGE, RoadGraph, edge_flags};
 use crate::powertrain::{EnergyAccumulator, Powertrain, Vehicle};
 use crate::synth::Driver;
@@ -19,9 +19,11 @@ use super::error::RoutingError;
 use super::reach::ReachSpace;
 use super::score::{DriveMemo, ScoreContext, score_route_with};
 use super::search::{self, AlternativeCriteria, EdgePath, Endpoint, SearchSpace, Weighting};
+use super::steps;
 use super::types::{
-    CandidateKind, MAX_ALTERNATIVES, MAX_MATRIX_CELLS, MAX_VIAS, MatrixRequest, MatrixResponse,
-    Objective, RouteRequest, RouteResponse, Savings, ScoredRoute, SignalPolicy, SnappedWaypoint,
+    Approach, CandidateKind, Exclude, MAX_ALTERNATIVES, MAX_MATRIX_CELLS, MAX_VIAS, MatrixRequest,
+    MatrixResponse, Objective, RouteRequest, RouteResponse, Savings, ScoredRoute, SignalPolicy,
+    SnappedWaypoint, WaypointSnapping,
 };
 use super::weights::{
     DistanceWeighting, EnergyProfile, ProfileCost, ProfileWeighting, TimeWeighting, TurnTable,
@@ -47,6 +49,10 @@ pub const BUCKET_CACHE_BYTES: usize = 64 << 20;
 /// How many nearest roads snapping looks at, so a ferry line nearest to a point does not
 /// hide the road beside it.
 const SNAP_ROADS: usize = 4;
+/// How many it looks at when a filter (exclude, bearings, approaches) refused those.
+const SNAP_ROADS_FILTERED: usize = 64;
+/// How far the error of a point with no road within its radius looks for the nearest.
+const NEAREST_BEYOND_M: f64 = 50_000.0;
 
 /// Routes, matrices and nearest-road queries on one graph. Shareable across threads.
 pub struct RouteEngine {
@@ -297,71 +303,82 @@ impl RouteEngine {
         self.spaces.with(&self.cch, f)
     }
 
-    /// Snaps `lonlat` to the nearest drivable (non-ferry) road within `radius_m`.
+    /// Snaps `lonlat` to the nearest road within `radius_m` that `filter` admits: both
+    /// directions of a two-way road, or the ones its bearing and approach allow.
     fn snap_one(
         &self,
         index: usize,
         lonlat: [f64; 2],
         radius_m: f64,
+        filter: &SnapFilter,
     ) -> Result<Snapped, RoutingError> {
         check_coordinate(index, lonlat)?;
         let g = &*self.graph;
-        let snaps = self
-            .snap
-            .snap_candidates(g, lonlat[1], lonlat[0], radius_m, SNAP_ROADS)
-            .map_err(|e| match e {
-                SnapError::NothingWithin { .. } => RoutingError::NoSegment {
-                    index,
-                    max_distance_m: radius_m,
-                },
-                SnapError::InvalidCoordinate { .. } => RoutingError::InvalidCoordinate {
-                    index,
-                    lon: lonlat[0],
-                    lat: lonlat[1],
-                    reason: "outside the valid range",
-                },
-                SnapError::InvalidMaxDistance(d) => {
-                    invalid("snap_radius_m", format!("{d} is not a positive distance"))
-                }
-            })?;
-        let road: Vec<_> = snaps
-            .iter()
-            .filter(|s| !g.has_flag(s.edge, edge_flags::FERRY))
-            .collect();
-        let Some(first) = road.first() else {
-            return Err(RoutingError::NoSegment {
-                index,
-                max_distance_m: radius_m,
-            });
-        };
-        let twin = g.edge_reverse[first.edge as usize];
-        let mut endpoints = Vec::with_capacity(2);
-        for s in &road {
-            if s.edge == first.edge || (twin != NO_EDGE && s.edge == twin) {
-                let len = f64::from(g.edge_length_m[s.edge as usize]);
-                let fraction = if len > 0.0 {
-                    (s.offset_m / len).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                if !endpoints.iter().any(|p: &Endpoint| p.edge == s.edge) {
-                    endpoints.push(Endpoint {
-                        edge: s.edge,
-                        fraction,
+        let mut refused = Refused::default();
+        // Few roads are looked at first; a filter that refuses them all widens the look.
+        for roads in [SNAP_ROADS, SNAP_ROADS_FILTERED] {
+            let snaps = match self
+                .snap
+                .snap_candidates(g, lonlat[1], lonlat[0], radius_m, roads)
+            {
+                Ok(snaps) => snaps,
+                Err(SnapError::NothingWithin { .. }) => {
+                    return Err(RoutingError::NoSegment {
+                        index,
+                        max_distance_m: radius_m,
+                        detail: self.nearest_beyond(lonlat, radius_m),
                     });
                 }
+                Err(SnapError::InvalidCoordinate { .. }) => {
+                    return Err(RoutingError::InvalidCoordinate {
+                        index,
+                        lon: lonlat[0],
+                        lat: lonlat[1],
+                        reason: "outside the valid range",
+                    });
+                }
+                Err(SnapError::InvalidMaxDistance(d)) => {
+                    return Err(invalid(
+                        "snap_radius_m",
+                        format!("{d} is not a positive distance"),
+                    ));
+                }
+            };
+            let admitted: Vec<_> = snaps
+                .iter()
+                .filter(|s| filter.admits(g, lonlat, s, &mut refused))
+                .collect();
+            if let Some(first) = admitted.first() {
+                return Ok(snapped_on(g, lonlat, first, &admitted));
+            }
+            let roads_seen = snaps
+                .iter()
+                .enumerate()
+                .filter(|&(i, s)| i == 0 || snaps[i - 1].edge != g.edge_reverse[s.edge as usize])
+                .count();
+            if roads_seen < roads {
+                break; // every road within the radius was looked at
             }
         }
-        Ok(Snapped {
-            waypoint: SnappedWaypoint {
-                input_lonlat: lonlat,
-                location_lonlat: first.point_lonlat,
-                distance_m: first.distance_m,
-                edge: first.edge,
-                offset_m: first.offset_m,
-            },
-            endpoints,
+        Err(RoutingError::NoSegment {
+            index,
+            max_distance_m: radius_m,
+            detail: refused.detail(filter),
         })
+    }
+
+    /// "; the nearest road is 340 m away": said when nothing lies within the radius.
+    fn nearest_beyond(&self, lonlat: [f64; 2], radius_m: f64) -> String {
+        match self
+            .snap
+            .snap(&self.graph, lonlat[1], lonlat[0], NEAREST_BEYOND_M)
+        {
+            Ok(s) => format!(
+                "; the nearest road is {:.0} m away (a larger radius reaches it)",
+                s.distance_m.max(radius_m)
+            ),
+            Err(_) => format!("; there is no road within {} km", NEAREST_BEYOND_M / 1000.0),
+        }
     }
 
     /// Where `lonlat` snaps and the endpoints a search starts or ends at there.
@@ -371,7 +388,7 @@ impl RouteEngine {
         lonlat: [f64; 2],
         radius_m: f64,
     ) -> Result<(SnappedWaypoint, Vec<Endpoint>), RoutingError> {
-        self.snap_one(index, lonlat, radius_m)
+        self.snap_one(index, lonlat, radius_m, &SnapFilter::default())
             .map(|s| (s.waypoint, s.endpoints))
     }
 
@@ -398,7 +415,8 @@ impl RouteEngine {
         lonlat: [f64; 2],
         radius_m: f64,
     ) -> Result<Vec<Endpoint>, RoutingError> {
-        self.snap_one(0, lonlat, radius_m).map(|s| s.endpoints)
+        self.snap_one(0, lonlat, radius_m, &SnapFilter::default())
+            .map(|s| s.endpoints)
     }
 
     /// The turn table's time weighting (what `Fastest` minimises).
@@ -422,6 +440,7 @@ impl RouteEngine {
             .map_err(|_| RoutingError::NoSegment {
                 index: 0,
                 max_distance_m: NEAREST_RADIUS_M,
+                detail: self.nearest_beyond([lon, lat], NEAREST_RADIUS_M),
             })?;
         Ok(snaps
             .into_iter()
@@ -514,17 +533,48 @@ impl RouteEngine {
         points
             .iter()
             .enumerate()
-            .map(|(i, &p)| self.snap_one(offset + i, p, radius_m))
+            .map(|(i, &p)| self.snap_one(offset + i, p, radius_m, &SnapFilter::default()))
             .collect()
     }
 
-    /// One best path per leg under `w` (customized as `metric`).
+    /// The request's waypoints, each snapped with its bearing and approach.
+    fn snap_request(&self, req: &RouteRequest) -> Result<Vec<Snapped>, RoutingError> {
+        if !req.snapping.is_empty() && req.snapping.len() != req.waypoints.len() {
+            return Err(invalid(
+                "snapping",
+                format!(
+                    "{} bearings or approaches for {} waypoints",
+                    req.snapping.len(),
+                    req.waypoints.len()
+                ),
+            ));
+        }
+        req.waypoints
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                let filter = SnapFilter {
+                    exclude: req.exclude,
+                    any: req.snap_to_any,
+                    waypoint: req.snapping.get(i).copied().unwrap_or_default(),
+                };
+                self.snap_one(i, p, req.snap_radius_m, &filter)
+            })
+            .collect()
+    }
+
+    /// One best path per leg under `w` (customized as `metric`). With
+    /// `continue_straight`, the best legs that leave every via on the edge they arrived on.
     fn legs_under<W: Weighting>(
         &self,
         (metric, w): (&Metric, &W),
         snapped: &[Snapped],
         space: &mut CchSpace,
+        continue_straight: bool,
     ) -> Result<Vec<EdgePath>, RoutingError> {
+        if continue_straight && snapped.len() > 2 {
+            return self.legs_straight_through((metric, w), snapped, space);
+        }
         snapped
             .windows(2)
             .enumerate()
@@ -544,6 +594,66 @@ impl RouteEngine {
                 })
             })
             .collect()
+    }
+
+    /// The cheapest legs with no turning around at a via: a dynamic programme over the
+    /// directions each via is passed in (the same endpoint ends one leg and starts the
+    /// next), so a via on a two-way road costs up to four queries per leg.
+    fn legs_straight_through<W: Weighting>(
+        &self,
+        (metric, w): (&Metric, &W),
+        snapped: &[Snapped],
+        space: &mut CchSpace,
+    ) -> Result<Vec<EdgePath>, RoutingError> {
+        type Best = Option<(f64, Vec<EdgePath>)>;
+        let mut best: Vec<Best> = snapped[0]
+            .endpoints
+            .iter()
+            .map(|_| Some((0.0, Vec::new())))
+            .collect();
+        for (k, pair) in snapped.windows(2).enumerate() {
+            let (sources, targets) = (&pair[0].endpoints, &pair[1].endpoints);
+            let mut next: Vec<Best> = vec![None; targets.len()];
+            for (source, so_far) in sources.iter().zip(&best) {
+                let Some((cost, legs)) = so_far else {
+                    continue;
+                };
+                for (target, slot) in targets.iter().zip(next.iter_mut()) {
+                    let Some(path) = query::shortest_path(
+                        &self.cch,
+                        metric,
+                        &self.graph,
+                        w,
+                        space,
+                        std::slice::from_ref(source),
+                        std::slice::from_ref(target),
+                    ) else {
+                        continue;
+                    };
+                    let total = cost + path.cost;
+                    if slot.as_ref().is_none_or(|(b, _)| total < *b) {
+                        let mut legs = legs.clone();
+                        legs.push(path);
+                        *slot = Some((total, legs));
+                    }
+                }
+            }
+            if next.iter().all(Option::is_none) {
+                return Err(RoutingError::Unreachable {
+                    from_index: k,
+                    to_index: k + 1,
+                });
+            }
+            best = next;
+        }
+        best.into_iter()
+            .flatten()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, legs)| legs)
+            .ok_or(RoutingError::Unreachable {
+                from_index: 0,
+                to_index: snapped.len() - 1,
+            })
     }
 
     /// The buckets of `targets` for a matrix of profile `profile_id`, reused while the
@@ -668,7 +778,7 @@ impl RouteEngine {
     /// others, each synthesized and scored (see the README's Routing section).
     pub fn route(&self, req: &RouteRequest) -> Result<RouteResponse, RoutingError> {
         self.check_request(req)?;
-        let snapped = self.snap_all(&req.waypoints, req.snap_radius_m, 0)?;
+        let snapped = self.snap_request(req)?;
         for (i, pair) in snapped.windows(2).enumerate() {
             let (a, b) = (&pair[0].waypoint, &pair[1].waypoint);
             if haversine_m(a.location_lonlat, b.location_lonlat) < SAME_PLACE_M {
@@ -681,34 +791,56 @@ impl RouteEngine {
         let profile_id = profile_key(&req.vehicle, &req.driver)?;
         let profile = self.profile(&req.vehicle, &req.driver)?;
         let g = &*self.graph;
-        let time_w = self.time_weighting();
-        let dist_w = DistanceWeighting { graph: g };
-        let energy_w = ProfileWeighting {
-            graph: g,
-            turns: &self.turns,
-            profile: &profile,
-            policy: req.signals,
-            cost: ProfileCost::Energy,
-        };
+        let ex = req.exclude;
+        let time_w = Excluding::new(g, ex, self.time_weighting());
+        let dist_w = Excluding::new(g, ex, DistanceWeighting { graph: g });
+        let energy_w = Excluding::new(
+            g,
+            ex,
+            ProfileWeighting {
+                graph: g,
+                turns: &self.turns,
+                profile: &profile,
+                policy: req.signals,
+                cost: ProfileCost::Energy,
+            },
+        );
         let money = Self::money_rates(&req.vehicle, &req.objective);
-        let money_w = money.map(|(per_wh, per_s)| ProfileWeighting {
-            graph: g,
-            turns: &self.turns,
-            profile: &profile,
-            policy: req.signals,
-            cost: ProfileCost::Money { per_wh, per_s },
+        let money_w = money.map(|(per_wh, per_s)| {
+            Excluding::new(
+                g,
+                ex,
+                ProfileWeighting {
+                    graph: g,
+                    turns: &self.turns,
+                    profile: &profile,
+                    policy: req.signals,
+                    cost: ProfileCost::Money { per_wh, per_s },
+                },
+            )
         });
-        let time_m = self.metric(TIME_METRIC, true, &time_w);
-        let dist_m = self.metric(DISTANCE_METRIC, true, &dist_w);
+        // An exclusion is a metric of its own (cached, not pinned); without one the
+        // pinned time and distance metrics serve.
+        let keyed = |key: String| {
+            if ex.is_empty() {
+                key
+            } else {
+                format!("{key} exclude={}", ex.key())
+            }
+        };
+        let pin = ex.is_empty();
+        let time_m = self.metric(&keyed(TIME_METRIC.to_string()), pin, &time_w);
+        let dist_m = self.metric(&keyed(DISTANCE_METRIC.to_string()), pin, &dist_w);
         let energy_m = self.metric(
-            &format!("energy {profile_id} {:?}", req.signals),
+            &keyed(format!("energy {profile_id} {:?}", req.signals)),
             false,
             &energy_w,
         );
         let money_m = money_w.as_ref().zip(money).map(|(w, (per_wh, per_s))| {
             let key = format!("money {profile_id} {:?} {per_wh:e} {per_s:e}", req.signals);
-            self.metric(&key, false, w)
+            self.metric(&keyed(key), false, w)
         });
+        let straight = req.continue_straight;
 
         let mut found: Vec<(CandidateKind, Vec<EdgePath>)> = Vec::new();
         // The objective's own search: with alternatives it is the via-node search, whose
@@ -766,21 +898,21 @@ impl RouteEngine {
             }
             let skip = |k: CandidateKind| searched_objective && k == objective_kind;
             if !skip(CandidateKind::Fastest) {
-                let legs = self.legs_under((&time_m, &time_w), &snapped, space)?;
+                let legs = self.legs_under((&time_m, &time_w), &snapped, space, straight)?;
                 found.push((CandidateKind::Fastest, legs));
             }
             if !skip(CandidateKind::Shortest) {
-                let legs = self.legs_under((&dist_m, &dist_w), &snapped, space)?;
+                let legs = self.legs_under((&dist_m, &dist_w), &snapped, space, straight)?;
                 found.push((CandidateKind::Shortest, legs));
             }
             if !skip(CandidateKind::Energy) {
-                let legs = self.legs_under((&energy_m, &energy_w), &snapped, space)?;
+                let legs = self.legs_under((&energy_m, &energy_w), &snapped, space, straight)?;
                 found.push((CandidateKind::Energy, legs));
             }
             if let (Some(w), Some(m)) = (&money_w, &money_m)
                 && !skip(CandidateKind::Cost)
             {
-                let legs = self.legs_under((m, w), &snapped, space)?;
+                let legs = self.legs_under((m, w), &snapped, space, straight)?;
                 found.push((CandidateKind::Cost, legs));
             }
             Ok(())
@@ -1025,6 +1157,177 @@ impl RouteEngine {
             sources: sources.iter().map(|s| s.waypoint).collect(),
             destinations: destinations.iter().map(|s| s.waypoint).collect(),
         })
+    }
+}
+
+/// `inner` with the edges of the excluded classes closed: no turn leads onto them, so the
+/// hierarchy customized with it routes around them (or finds no route).
+struct Excluding<'a, W> {
+    inner: W,
+    graph: &'a RoadGraph,
+    exclude: Exclude,
+}
+
+impl<'a, W: Weighting> Excluding<'a, W> {
+    fn new(graph: &'a RoadGraph, exclude: Exclude, inner: W) -> Self {
+        Self {
+            inner,
+            graph,
+            exclude,
+        }
+    }
+
+    fn closed(&self, edge: u32) -> bool {
+        !self.exclude.is_empty() && self.exclude.excludes(self.graph, edge)
+    }
+}
+
+impl<W: Weighting> Weighting for Excluding<'_, W> {
+    fn edge_cost(&self, edge: u32) -> f64 {
+        if self.closed(edge) {
+            f64::INFINITY
+        } else {
+            self.inner.edge_cost(edge)
+        }
+    }
+
+    fn turn_cost(&self, from: u32, to: u32) -> Option<f64> {
+        if self.closed(to) {
+            None
+        } else {
+            self.inner.turn_cost(from, to)
+        }
+    }
+}
+
+/// What a waypoint may snap to: not an excluded class, not a ferry (unless `any`), and a
+/// direction its bearing and approach admit.
+#[derive(Debug, Clone, Copy, Default)]
+struct SnapFilter {
+    exclude: Exclude,
+    any: bool,
+    waypoint: WaypointSnapping,
+}
+
+/// Why the snaps looked at were refused, for the error when none is left.
+#[derive(Debug, Default)]
+struct Refused {
+    ferry: bool,
+    excluded: bool,
+    bearing: bool,
+    approach: bool,
+}
+
+impl Refused {
+    fn detail(&self, filter: &SnapFilter) -> String {
+        let mut why = Vec::new();
+        if self.ferry {
+            why.push("ferries (snapping=any snaps to them)".to_string());
+        }
+        if self.excluded {
+            why.push(format!("exclude={}", filter.exclude.key()));
+        }
+        if let (true, Some(b)) = (self.bearing, filter.waypoint.bearing) {
+            why.push(format!("bearing {},{}", b.value_deg, b.range_deg));
+        }
+        if self.approach {
+            why.push("approach=curb".to_string());
+        }
+        if why.is_empty() {
+            String::new()
+        } else {
+            format!("; the roads within it are refused by {}", why.join(" and "))
+        }
+    }
+}
+
+impl SnapFilter {
+    fn admits(&self, g: &RoadGraph, input: [f64; 2], s: &Snap, refused: &mut Refused) -> bool {
+        if !self.any && g.has_flag(s.edge, edge_flags::FERRY) {
+            refused.ferry = true;
+            return false;
+        }
+        if self.exclude.excludes(g, s.edge) {
+            refused.excluded = true;
+            return false;
+        }
+        let (a, b) = segment_at(g, s.edge, s.offset_m);
+        if let Some(bearing) = self.waypoint.bearing
+            && !bearing.admits(bearing_deg(a, b))
+        {
+            refused.bearing = true;
+            return false;
+        }
+        // Curb: on a two-way road, the direction that has the point on the side traffic
+        // keeps to (a one-way road is driven as it goes).
+        if self.waypoint.approach == Approach::Curb && g.edge_reverse[s.edge as usize] != NO_EDGE {
+            let cross = cross_z(a, b, input);
+            let keep_left = steps::driving_side(input) == "left";
+            let on_curb = if keep_left { cross > 0.0 } else { cross < 0.0 };
+            if !on_curb {
+                refused.approach = true;
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// The shape segment of `edge` that holds `offset_m`, in the edge's direction.
+fn segment_at(g: &RoadGraph, edge: u32, offset_m: f64) -> ([f64; 2], [f64; 2]) {
+    let shape = g.edge_shape(edge);
+    let mut along_m = 0.0;
+    for w in shape.windows(2) {
+        let length_m = haversine_m(w[0], w[1]);
+        if along_m + length_m >= offset_m && length_m > 0.0 {
+            return (w[0], w[1]);
+        }
+        along_m += length_m;
+    }
+    match shape {
+        [.., a, b] => (*a, *b),
+        _ => ([0.0; 2], [0.0; 2]),
+    }
+}
+
+/// The z of `(b - a) × (p - a)` in a local flat frame: positive when `p` is left of the
+/// line from `a` to `b`.
+fn cross_z(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+    let cos_lat = a[1].to_radians().cos();
+    let (bx, by) = ((b[0] - a[0]) * cos_lat, b[1] - a[1]);
+    let (px, py) = ((p[0] - a[0]) * cos_lat, p[1] - a[1]);
+    bx * py - by * px
+}
+
+/// The waypoint on the first admitted snap, with every admitted direction of that road.
+fn snapped_on(g: &RoadGraph, input: [f64; 2], first: &Snap, admitted: &[&Snap]) -> Snapped {
+    let twin = g.edge_reverse[first.edge as usize];
+    let mut endpoints = Vec::with_capacity(2);
+    for s in admitted {
+        if s.edge == first.edge || (twin != NO_EDGE && s.edge == twin) {
+            let len = f64::from(g.edge_length_m[s.edge as usize]);
+            let fraction = if len > 0.0 {
+                (s.offset_m / len).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            if !endpoints.iter().any(|p: &Endpoint| p.edge == s.edge) {
+                endpoints.push(Endpoint {
+                    edge: s.edge,
+                    fraction,
+                });
+            }
+        }
+    }
+    Snapped {
+        waypoint: SnappedWaypoint {
+            input_lonlat: input,
+            location_lonlat: first.point_lonlat,
+            distance_m: first.distance_m,
+            edge: first.edge,
+            offset_m: first.offset_m,
+        },
+        endpoints,
     }
 }
 

@@ -15,9 +15,15 @@ pub enum RoutingError {
         lat: f64,
         reason: &'static str,
     },
-    /// No drivable road within `max_distance_m` of waypoint `index`.
-    #[error("waypoint {index}: no road within {max_distance_m} m")]
-    NoSegment { index: usize, max_distance_m: f64 },
+    /// No drivable road within `max_distance_m` of waypoint `index` that the request's
+    /// filters admit; `detail` says what lies nearer or farther (starts with "; ", or is
+    /// empty).
+    #[error("waypoint {index}: no road within {max_distance_m} m{detail}")]
+    NoSegment {
+        index: usize,
+        max_distance_m: f64,
+        detail: String,
+    },
     /// The road network has no path from waypoint `from_index` to `to_index`.
     #[error("no route from waypoint {from_index} to waypoint {to_index}")]
     Unreachable { from_index: usize, to_index: usize },

@@ -212,6 +212,56 @@ struct Crossing {
     to: [f64; 2],
 }
 
+/// The route's geometry and each leg's per-segment annotations, built together so that a
+/// route always has one annotation per geometry segment (OSRM's contract: a leg's
+/// annotations number its geometry points less one, and legs share their joining point).
+#[derive(Debug, Default)]
+struct Trace {
+    points: Vec<[f64; 2]>,
+    legs: Vec<Vec<SegmentAnnotation>>,
+}
+
+impl Trace {
+    fn start_leg(&mut self) {
+        self.legs.push(Vec::new());
+    }
+
+    /// Extends the line to `p`, the segment taking `duration_s` (and `distance_m`, or the
+    /// straight distance). A repeated point adds its time to the previous segment, so no
+    /// time is lost and no zero-length segment is made.
+    fn push(&mut self, p: [f64; 2], duration_s: f64, distance_m: Option<f64>) {
+        let Some(&last) = self.points.last() else {
+            self.points.push(p);
+            return;
+        };
+        let Some(leg) = self.legs.last_mut() else {
+            return;
+        };
+        if last == p {
+            if let Some(a) = leg.last_mut() {
+                a.duration_s += duration_s;
+                a.speed_mps = speed_of(a.distance_m, a.duration_s);
+            }
+            return;
+        }
+        let distance_m = distance_m.unwrap_or_else(|| haversine_m(last, p));
+        leg.push(SegmentAnnotation {
+            distance_m,
+            duration_s,
+            speed_mps: speed_of(distance_m, duration_s),
+        });
+        self.points.push(p);
+    }
+}
+
+fn speed_of(distance_m: f64, duration_s: f64) -> f64 {
+    if duration_s > 0.0 {
+        distance_m / duration_s
+    } else {
+        0.0
+    }
+}
+
 #[derive(Debug, Clone)]
 enum Section {
     Drive(Drive),
@@ -744,7 +794,11 @@ pub fn score_route_with(
     let mut corners = Vec::new();
     let mut stops = Vec::new();
     let mut profile = Vec::new();
-    let mut geometry: Vec<[f64; 2]> = Vec::new();
+    // The line starts at the snapped origin, whatever the cut edges give.
+    let mut trace = Trace::default();
+    if let Some(first) = waypoints.first() {
+        trace.push(first.location_lonlat, 0.0, None);
+    }
     let mut corners_count = 0usize;
     let mut stops_count = 0.0;
     let mut clock_s = 0.0;
@@ -767,7 +821,7 @@ pub fn score_route_with(
     });
     for (li, sections) in layout.iter().enumerate() {
         let mut leg_totals = Totals::default();
-        let mut annotations = Vec::new();
+        trace.start_leg();
         for section in sections {
             match section {
                 Section::Ferry(c) => {
@@ -794,20 +848,8 @@ pub fn score_route_with(
                     if let Some(track) = track.as_mut() {
                         track.spend(c.start_m + c.length_m, t.energy_wh);
                     }
-                    if ctx.include.geometry {
-                        for p in [c.from, c.to] {
-                            if geometry.last() != Some(&p) {
-                                geometry.push(p);
-                            }
-                        }
-                    }
-                    if ctx.include.annotations && c.length_m > 0.0 {
-                        annotations.push(SegmentAnnotation {
-                            distance_m: c.length_m,
-                            duration_s: c.duration_s,
-                            speed_mps: c.length_m / c.duration_s.max(1e-9),
-                        });
-                    }
+                    trace.push(c.from, 0.0, None);
+                    trace.push(c.to, c.duration_s, Some(c.length_m));
                     if ctx.include.speed_profile {
                         let v = c.length_m / c.duration_s.max(1e-9);
                         profile.push(ProfileSample {
@@ -825,6 +867,10 @@ pub fn score_route_with(
                 }
                 Section::Drive(d) => {
                     if d.length_m() < MIN_DRIVE_M {
+                        // Too short to synthesize, but still part of the line.
+                        for &(p, _) in &d.points {
+                            trace.push(p, 0.0, None);
+                        }
                         continue;
                     }
                     let score = memo_drive(ctx, memo, d)?;
@@ -877,25 +923,22 @@ pub fn score_route_with(
                             });
                         }
                     }
-                    if ctx.include.geometry {
-                        for &(p, _) in &d.points {
-                            if geometry.last() != Some(&p) {
-                                geometry.push(p);
-                            }
-                        }
-                    }
-                    if ctx.include.annotations {
-                        for w in d.points.windows(2) {
-                            let (s0, s1) = (w[0].1, w[1].1);
-                            let dt =
-                                score.plan.time_at_distance(s1) - score.plan.time_at_distance(s0);
-                            let dist = haversine_m(w[0].0, w[1].0);
-                            annotations.push(SegmentAnnotation {
-                                distance_m: dist,
-                                duration_s: dt.max(0.0),
-                                speed_mps: if dt > 0.0 { dist / dt } else { 0.0 },
-                            });
-                        }
+                    // The plan is one drive; the leg's time mixes the signal outcomes, so
+                    // the segments take the plan's times scaled to add up to the leg's.
+                    let scale = if score.plan.duration_s > 0.0 {
+                        score.with.duration_s / score.plan.duration_s
+                    } else {
+                        1.0
+                    };
+                    let mut previous_s_m = None;
+                    for &(p, s_m) in &d.points {
+                        let dt = previous_s_m.map_or(0.0, |s0| {
+                            scale
+                                * (score.plan.time_at_distance(s_m)
+                                    - score.plan.time_at_distance(s0))
+                        });
+                        trace.push(p, dt.max(0.0), None);
+                        previous_s_m = Some(s_m);
                     }
                     if ctx.include.speed_profile {
                         let trace = score.plan.sample(PROFILE_DT_S);
@@ -933,21 +976,24 @@ pub fn score_route_with(
             distance_m: leg_lengths[li],
             duration_s: leg_totals.duration_s,
             energy_wh: leg_totals.energy_wh,
-            annotations,
+            annotations: Vec::new(),
         });
         total.add(&leg_totals);
     }
-    if ctx.include.geometry {
-        // The geometry runs between the snapped locations, whatever the cut edges give.
-        if let (Some(first), Some(last)) = (waypoints.first(), waypoints.last()) {
-            if geometry.first() != Some(&first.location_lonlat) {
-                geometry.insert(0, first.location_lonlat);
-            }
-            if geometry.last() != Some(&last.location_lonlat) {
-                geometry.push(last.location_lonlat);
-            }
+    // ... and ends at the snapped destination.
+    if let Some(last) = waypoints.last() {
+        trace.push(last.location_lonlat, 0.0, None);
+    }
+    if ctx.include.annotations {
+        for (leg, annotations) in out_legs.iter_mut().zip(trace.legs) {
+            leg.annotations = annotations;
         }
     }
+    let geometry = if ctx.include.geometry {
+        trace.points
+    } else {
+        Vec::new()
+    };
     let distance_m: f64 = leg_lengths.iter().sum();
     let battery = track.map(SocTrack::finish);
     let fuel = electric.is_none().then_some(FuelUse {

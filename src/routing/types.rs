@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::graph::StopControl;
+use crate::graph::{RoadClass, RoadGraph, StopControl, edge_flags};
 use crate::powertrain::Vehicle;
 use crate::synth::Driver;
 
@@ -19,6 +19,94 @@ pub const MAX_VIAS: usize = 25;
 pub const MAX_MATRIX_CELLS: usize = 1_000_000;
 /// Default snapping radius when a client gives none.
 pub const DEFAULT_SNAP_RADIUS_M: f64 = 100.0;
+
+/// Road classes a query keeps its routes off (OSRM's `exclude`, `avoid` in the native
+/// API). Each excluded edge is infinitely expensive in that query's metrics, and
+/// waypoints do not snap to it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub struct Exclude {
+    /// Edges tagged `toll=yes`.
+    pub toll: bool,
+    /// `highway=motorway` and `motorway_link`.
+    pub motorway: bool,
+    pub ferry: bool,
+}
+
+impl Exclude {
+    /// The class names OSRM's car profile accepts, in the order [`Exclude::key`] lists them.
+    pub const CLASSES: [&'static str; 3] = ["toll", "motorway", "ferry"];
+
+    pub fn is_empty(self) -> bool {
+        !(self.toll || self.motorway || self.ferry)
+    }
+
+    /// Adds the class `name`; `false` when it is not one of [`Exclude::CLASSES`].
+    pub fn add(&mut self, name: &str) -> bool {
+        match name {
+            "toll" => self.toll = true,
+            "motorway" => self.motorway = true,
+            "ferry" => self.ferry = true,
+            _ => return false,
+        }
+        true
+    }
+
+    /// Whether `edge` is of an excluded class.
+    pub fn excludes(self, graph: &RoadGraph, edge: u32) -> bool {
+        let e = edge as usize;
+        let flags = graph.edge_flags[e];
+        (self.toll && flags & edge_flags::TOLL != 0)
+            || (self.ferry && flags & edge_flags::FERRY != 0)
+            || (self.motorway
+                && matches!(
+                    graph.edge_class[e],
+                    RoadClass::Motorway | RoadClass::MotorwayLink
+                ))
+    }
+
+    /// `toll,ferry`: names the exclusion in metric cache keys and messages.
+    pub fn key(self) -> String {
+        let on = [self.toll, self.motorway, self.ferry];
+        Self::CLASSES
+            .iter()
+            .zip(on)
+            .filter_map(|(name, on)| on.then_some(*name))
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+}
+
+/// OSRM's `bearings`: snap only to a road whose direction of travel at the snapped point
+/// is within `range_deg` of `value_deg` (clockwise from north).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bearing {
+    pub value_deg: f64,
+    pub range_deg: f64,
+}
+
+impl Bearing {
+    /// Whether a heading (degrees, any turn) is within the range.
+    pub fn admits(self, heading_deg: f64) -> bool {
+        let diff = (heading_deg - self.value_deg).rem_euclid(360.0);
+        diff.min(360.0 - diff) <= self.range_deg
+    }
+}
+
+/// OSRM's `approaches`: `Curb` starts and ends a route on the side of the road where the
+/// waypoint lies, so that the kerb is on the driver's side of traffic (left in Malta).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Approach {
+    #[default]
+    Unrestricted,
+    Curb,
+}
+
+/// How one waypoint snaps besides the radius.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WaypointSnapping {
+    pub bearing: Option<Bearing>,
+    pub approach: Approach,
+}
 
 /// What "best" means when ranking routes.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -107,6 +195,16 @@ pub struct RouteRequest {
     pub departure_soc: Option<f64>,
     pub snap_radius_m: f64,
     pub include: Include,
+    /// Classes the routes stay off.
+    pub exclude: Exclude,
+    /// Bearing and approach per waypoint: empty, or one per waypoint.
+    pub snapping: Vec<WaypointSnapping>,
+    /// Forbid turning around at a via point: the next leg leaves on the edge the last one
+    /// arrived on (OSRM's `continue_straight`).
+    pub continue_straight: bool,
+    /// Snap to any edge, ferries included (OSRM's `snapping=any`); by default waypoints
+    /// snap to roads only.
+    pub snap_to_any: bool,
 }
 
 impl RouteRequest {
@@ -122,6 +220,10 @@ impl RouteRequest {
             departure_soc: None,
             snap_radius_m: DEFAULT_SNAP_RADIUS_M,
             include: Include::default(),
+            exclude: Exclude::default(),
+            snapping: Vec::new(),
+            continue_straight: false,
+            snap_to_any: false,
         }
     }
 }
@@ -357,4 +459,35 @@ pub struct MatrixResponse {
     pub reachable: Option<Vec<Vec<bool>>>,
     pub sources: Vec<SnappedWaypoint>,
     pub destinations: Vec<SnappedWaypoint>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bearing_ranges_wrap_round_north() {
+        let north = Bearing {
+            value_deg: 350.0,
+            range_deg: 20.0,
+        };
+        assert!(north.admits(5.0));
+        assert!(north.admits(330.0));
+        assert!(!north.admits(320.0));
+        assert!(!north.admits(15.0));
+        let any = Bearing {
+            value_deg: 0.0,
+            range_deg: 180.0,
+        };
+        assert!(any.admits(180.0));
+    }
+
+    #[test]
+    fn exclusions_read_and_name_their_classes() {
+        let mut exclude = Exclude::default();
+        assert!(exclude.is_empty());
+        assert!(exclude.add("ferry") && exclude.add("toll"));
+        assert!(!exclude.add("tunnel"));
+        assert_eq!(exclude.key(), "toll,ferry");
+    }
 }

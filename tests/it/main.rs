@@ -31,6 +31,7 @@ mod jobs_kill;
 mod map_page;
 mod monaco_default;
 mod nav_malta;
+mod nav_options;
 mod nav_steps;
 mod openapi;
 mod physical_ranges;

@@ -141,6 +141,9 @@ pub struct RoutesRequest {
     /// How far a coordinate may be from a road (default: the server's).
     #[serde(default)]
     pub snap_radius_m: Option<f64>,
+    /// Road classes to keep off: any of `toll`, `motorway`, `ferry` (OSRM's `exclude`).
+    #[serde(default)]
+    pub avoid: Vec<String>,
     #[serde(default)]
     pub include: IncludeSpec,
 }
@@ -504,6 +507,23 @@ pub fn signal_policy(
     })
 }
 
+/// Road classes to keep off, by name; an unknown name is refused naming `field`.
+pub fn parse_exclude<'a>(
+    field: &str,
+    names: impl IntoIterator<Item = &'a str>,
+) -> Result<routing::Exclude, ApiError> {
+    let mut exclude = routing::Exclude::default();
+    for name in names {
+        if !exclude.add(name) {
+            return Err(ApiError::invalid_parameter(format!(
+                "{field}: `{name}` is not a road class that can be excluded; use {}",
+                routing::Exclude::CLASSES.join(", ")
+            )));
+        }
+    }
+    Ok(exclude)
+}
+
 /// Checks a native request and turns it into routing's.
 async fn build_request(
     state: &AppState,
@@ -539,6 +559,7 @@ async fn build_request(
     request.signals = signal_policy(body.signals, body.stop_probability)?;
     request.departure_soc = check_soc("departure_soc", body.departure_soc)?;
     request.snap_radius_m = check_snap_radius(limits, body.snap_radius_m)?;
+    request.exclude = parse_exclude("avoid", body.avoid.iter().map(String::as_str))?;
     request.include = routing::Include {
         geometry: body.include.geometry != GeometryFormat::None,
         annotations: body.include.annotations,

@@ -146,13 +146,13 @@ impl ProfileParams {
 
 /// The engine takes one snapping radius per request: with OSRM's per-coordinate
 /// `radiuses`, the largest applies to every coordinate (`unlimited` is the server's
-/// largest allowed radius).
+/// largest allowed radius); without them, [`Limits::osrm_snap_radius_m`].
 pub fn snap_radius_from(
     limits: &Limits,
     radiuses: Option<&[Option<f64>]>,
 ) -> Result<f64, ApiError> {
     let Some(radiuses) = radiuses else {
-        return Ok(limits.default_snap_radius_m);
+        return Ok(limits.osrm_snap_radius_m);
     };
     let mut largest: f64 = 0.0;
     for radius in radiuses {

@@ -17,6 +17,7 @@ use super::shapes::{
 use super::{ProfileParams, coordinates_from_path, snap_radius_from};
 use crate::api::error::{ApiError, ErrorBody};
 use crate::api::finite::FiniteJson;
+use crate::api::native::routes::ObjectiveName;
 use crate::api::polyline;
 use crate::api::state::{AppState, Caller, InFlightPermit};
 use crate::geometry::geodesy::haversine_m;
@@ -42,11 +43,13 @@ pub struct Annotations {
     pub distance: bool,
     pub duration: bool,
     pub speed: bool,
+    /// Each segment's weight under the objective (time or distance only).
+    pub weight: bool,
 }
 
 impl Annotations {
     fn any(self) -> bool {
-        self.distance || self.duration || self.speed
+        self.distance || self.duration || self.speed || self.weight
     }
 }
 
@@ -63,11 +66,19 @@ pub struct RouteOptions {
     pub steps: bool,
     /// `language=xx`: step names from `name:xx` where tagged (ecoroute's addition).
     pub language: Option<String>,
+    /// `exclude=toll,motorway,ferry`.
+    pub exclude: routing::Exclude,
+    /// `bearings` and `approaches`, one per coordinate (empty when neither is given).
+    pub snapping: Vec<routing::WaypointSnapping>,
+    /// `continue_straight=true`: no turning around at vias.
+    pub continue_straight: bool,
+    /// `snapping=any`: ferries are snapped to as well.
+    pub snap_to_any: bool,
     pub profile: ProfileParams,
 }
 
-/// `annotations=true|false|distance,duration,speed`. OSRM's `nodes`, `weight` and
-/// `datasources` have no counterpart here and are refused by name.
+/// `annotations=true|false|distance,duration,speed,weight`. OSRM's `nodes` (the graph
+/// keeps no OSM ids for shape points) and `datasources` are refused by name.
 fn parse_annotations(param: &QueryParam) -> Result<Annotations, ApiError> {
     match param.value.as_str() {
         "true" => {
@@ -75,6 +86,7 @@ fn parse_annotations(param: &QueryParam) -> Result<Annotations, ApiError> {
                 distance: true,
                 duration: true,
                 speed: true,
+                weight: false,
             });
         }
         "false" => return Ok(Annotations::default()),
@@ -86,15 +98,95 @@ fn parse_annotations(param: &QueryParam) -> Result<Annotations, ApiError> {
             "distance" => annotations.distance = true,
             "duration" => annotations.duration = true,
             "speed" => annotations.speed = true,
-            "nodes" | "weight" | "datasources" => {
+            "weight" => annotations.weight = true,
+            "nodes" | "datasources" => {
                 return Err(invalid_value(format!(
-                    "annotations: `{item}` is not supported; use distance, duration, speed"
+                    "annotations: `{item}` is not supported; use distance, duration, speed, weight"
                 )));
             }
-            _ => return Err(invalid_query(param.position)),
+            _ => {
+                return Err(invalid_value(format!(
+                    "annotations: `{item}` is not an annotation; use distance, duration, speed, weight"
+                )));
+            }
         }
     }
     Ok(annotations)
+}
+
+/// `exclude=toll,motorway`: OSRM's class exclusions.
+pub fn parse_exclude(param: &QueryParam) -> Result<routing::Exclude, ApiError> {
+    let names = param.value.split(',').filter(|n| !n.is_empty());
+    crate::api::native::routes::parse_exclude("exclude", names)
+        .map_err(|err| invalid_value(err.message))
+}
+
+/// `bearings=0,20;;90,45`: per coordinate a `value,range` in degrees (value 0–360, range
+/// 0–180) or nothing.
+pub fn parse_bearings(
+    param: &QueryParam,
+    coordinates: usize,
+) -> Result<Vec<Option<routing::Bearing>>, ApiError> {
+    let items: Vec<&str> = param.value.split(';').collect();
+    if items.len() != coordinates {
+        return Err(super::params::invalid_options(format!(
+            "Number of bearings ({}) does not match number of coordinates ({coordinates})",
+            items.len()
+        )));
+    }
+    items
+        .into_iter()
+        .map(|item| {
+            if item.is_empty() {
+                return Ok(None);
+            }
+            let parsed = item.split_once(',').and_then(|(v, r)| {
+                let number = |x: &str| {
+                    let plain = !x.is_empty() && x.bytes().all(|b| b.is_ascii_digit() || b == b'.');
+                    plain.then(|| x.parse::<f64>().ok()).flatten()
+                };
+                Some((number(v)?, number(r)?))
+            });
+            match parsed {
+                Some((value_deg, range_deg))
+                    if (0.0..=360.0).contains(&value_deg) && (0.0..=180.0).contains(&range_deg) =>
+                {
+                    Ok(Some(routing::Bearing {
+                        value_deg,
+                        range_deg,
+                    }))
+                }
+                _ => Err(invalid_value(format!(
+                    "bearings: `{item}` is not `value,range` with a value in 0-360 and a \
+                     range in 0-180 degrees"
+                ))),
+            }
+        })
+        .collect()
+}
+
+/// `approaches=curb;unrestricted;`: per coordinate, empty for unrestricted.
+pub fn parse_approaches(
+    param: &QueryParam,
+    coordinates: usize,
+) -> Result<Vec<routing::Approach>, ApiError> {
+    let items: Vec<&str> = param.value.split(';').collect();
+    if items.len() != coordinates {
+        return Err(super::params::invalid_options(format!(
+            "Number of approaches ({}) does not match number of coordinates ({coordinates})",
+            items.len()
+        )));
+    }
+    items
+        .into_iter()
+        .map(|item| match item {
+            "" | "unrestricted" => Ok(routing::Approach::Unrestricted),
+            "curb" => Ok(routing::Approach::Curb),
+            _ => Err(invalid_value(format!(
+                "approaches: `{item}` is not an approach; use curb or unrestricted"
+            ))),
+        })
+        .collect()
 }
 
 pub fn parse_route_options(
@@ -111,8 +203,14 @@ pub fn parse_route_options(
         skip_waypoints: false,
         steps: false,
         language: None,
+        exclude: routing::Exclude::default(),
+        snapping: Vec::new(),
+        continue_straight: false,
+        snap_to_any: false,
         profile: ProfileParams::default(),
     };
+    let mut bearings = None;
+    let mut approaches = None;
     for param in split_query(raw)? {
         match param.key.as_str() {
             "alternatives" => {
@@ -160,6 +258,31 @@ pub fn parse_route_options(
             "annotations" => options.annotations = parse_annotations(&param)?,
             "radiuses" => options.radiuses = Some(parse_radiuses(&param, coordinates)?),
             "skip_waypoints" => options.skip_waypoints = parse_bool(&param)?,
+            "exclude" => options.exclude = parse_exclude(&param)?,
+            "bearings" => bearings = Some(parse_bearings(&param, coordinates)?),
+            "approaches" => approaches = Some(parse_approaches(&param, coordinates)?),
+            "continue_straight" => {
+                options.continue_straight = match param.value.as_str() {
+                    "true" => true,
+                    "false" | "default" => false,
+                    other => {
+                        return Err(invalid_value(format!(
+                            "continue_straight: `{other}` is not true, false or default"
+                        )));
+                    }
+                }
+            }
+            "snapping" => {
+                options.snap_to_any = match param.value.as_str() {
+                    "any" => true,
+                    "default" => false,
+                    other => {
+                        return Err(invalid_value(format!(
+                            "snapping: `{other}` is not default or any"
+                        )));
+                    }
+                }
+            }
             // ecoroute issues no hints; a client that sends back what it got sends nothing
             // that could change the answer.
             "generate_hints" => {
@@ -172,6 +295,27 @@ pub fn parse_route_options(
                 }
             }
         }
+    }
+    if bearings.is_some() || approaches.is_some() {
+        options.snapping = (0..coordinates)
+            .map(|i| routing::WaypointSnapping {
+                bearing: bearings.as_ref().and_then(|b: &Vec<_>| b[i]),
+                approach: approaches
+                    .as_ref()
+                    .map_or(routing::Approach::Unrestricted, |a: &Vec<_>| a[i]),
+            })
+            .collect();
+    }
+    if options.annotations.weight
+        && !matches!(
+            options.profile.objective,
+            ObjectiveName::Time | ObjectiveName::Distance
+        )
+    {
+        return Err(invalid_value(
+            "annotations: `weight` needs objective=time or objective=distance: energy and \
+             cost are not split per segment",
+        ));
     }
     Ok(options)
 }
@@ -325,7 +469,16 @@ fn osrm_step(
     }
 }
 
-fn leg(leg: &routing::Leg, annotations: Annotations, weight: f64) -> OsrmLeg {
+fn leg(
+    leg: &routing::Leg,
+    annotations: Annotations,
+    weight: f64,
+    objective: &routing::Objective,
+) -> OsrmLeg {
+    let segment_weight: fn(&routing::SegmentAnnotation) -> f64 = match objective {
+        routing::Objective::Distance => |a| a.distance_m,
+        _ => |a| round1(a.duration_s),
+    };
     let pick = |on: bool, f: fn(&routing::SegmentAnnotation) -> f64| {
         on.then(|| leg.annotations.iter().map(f).collect::<Vec<_>>())
     };
@@ -340,6 +493,7 @@ fn leg(leg: &routing::Leg, annotations: Annotations, weight: f64) -> OsrmLeg {
             distance: pick(annotations.distance, |a| a.distance_m),
             duration: pick(annotations.duration, |a| round1(a.duration_s)),
             speed: pick(annotations.speed, |a| round1(a.speed_mps)),
+            weight: pick(annotations.weight, segment_weight),
         }),
     }
 }
@@ -413,7 +567,12 @@ pub fn to_osrm_route(
             .iter()
             .enumerate()
             .map(|(i, l)| {
-                let mut out = leg(l, options.annotations, leg_weight(objective, route, l));
+                let mut out = leg(
+                    l,
+                    options.annotations,
+                    leg_weight(objective, route, l),
+                    objective,
+                );
                 if let Some(steps) = leg_steps.get(i) {
                     out.steps = steps
                         .iter()
@@ -445,8 +604,13 @@ pub fn to_osrm_route(
         ("geometries" = Option<String>, Query, description = "`polyline` (default), `polyline6` or `geojson`"),
         ("steps" = Option<bool>, Query, description = "`true` for turn-by-turn steps in every leg (default `false`)"),
         ("language" = Option<String>, Query, description = "Step names from `name:<language>` where tagged, e.g. `en`"),
-        ("annotations" = Option<String>, Query, description = "`true`, `false`, or a list of `distance`, `duration`, `speed`"),
+        ("annotations" = Option<String>, Query, description = "`true`, `false`, or a list of `distance`, `duration`, `speed`, `weight` (weight with objective time or distance)"),
         ("radiuses" = Option<String>, Query, description = "Snapping radius per coordinate (`unlimited` or metres); the largest applies to all"),
+        ("exclude" = Option<String>, Query, description = "Road classes to keep off: any of `toll`, `motorway`, `ferry`, comma-separated"),
+        ("bearings" = Option<String>, Query, description = "Per coordinate `value,range` in degrees (or empty): snap only to a road whose direction of travel is within range"),
+        ("approaches" = Option<String>, Query, description = "Per coordinate `curb` or `unrestricted` (or empty): curb arrives and departs with the point on the kerb side of traffic"),
+        ("continue_straight" = Option<String>, Query, description = "`true` forbids turning around at vias; `false` or `default` (default) allows it"),
+        ("snapping" = Option<String>, Query, description = "`default` snaps to roads only, `any` to ferries as well"),
         ("vehicle" = Option<String>, Query, description = "Vehicle preset or stored id (default `volt-2013`)"),
         ("driver" = Option<String>, Query, description = "Driver preset or stored id (default `typical`)"),
         ("objective" = Option<String>, Query, description = "`energy` (default), `time`, `distance` or `cost`"),
@@ -500,6 +664,10 @@ async fn route(
     request.signals = options.profile.signals()?;
     request.alternatives = options.alternatives;
     request.snap_radius_m = snap_radius_from(limits, options.radiuses.as_deref())?;
+    request.exclude = options.exclude;
+    request.snapping = options.snapping.clone();
+    request.continue_straight = options.continue_straight;
+    request.snap_to_any = options.snap_to_any;
     request.include = routing::Include {
         geometry: options.overview != Overview::False,
         annotations: options.annotations.any(),
@@ -595,6 +763,50 @@ mod tests {
         assert_eq!(code("frobnicate=1"), ErrorCode::InvalidQuery);
         assert_eq!(code("radiuses=5"), ErrorCode::InvalidOptions);
         assert_eq!(code("objective=cheapest"), ErrorCode::InvalidQuery);
+        assert_eq!(code("exclude=toll,bridge"), ErrorCode::InvalidValue);
+        assert_eq!(code("bearings=90,10"), ErrorCode::InvalidOptions);
+        assert_eq!(code("bearings=90,10;361,10"), ErrorCode::InvalidValue);
+        assert_eq!(code("bearings=90;"), ErrorCode::InvalidValue);
+        assert_eq!(code("approaches=curb"), ErrorCode::InvalidOptions);
+        assert_eq!(code("approaches=curb;side"), ErrorCode::InvalidValue);
+        assert_eq!(code("continue_straight=1"), ErrorCode::InvalidValue);
+        assert_eq!(code("snapping=road"), ErrorCode::InvalidValue);
+        assert_eq!(code("annotations=weight"), ErrorCode::InvalidValue);
+        assert_eq!(code("annotations=distance,pace"), ErrorCode::InvalidValue);
+    }
+
+    #[test]
+    fn navigation_options_are_read_per_coordinate() {
+        let options = parse_route_options(
+            Some(
+                "exclude=toll,ferry&bearings=90,20;&approaches=;curb&continue_straight=true\
+                 &snapping=any&annotations=weight,distance&objective=time",
+            ),
+            2,
+            3,
+        )
+        .unwrap();
+        assert!(options.exclude.toll && options.exclude.ferry && !options.exclude.motorway);
+        assert_eq!(options.exclude.key(), "toll,ferry");
+        assert_eq!(options.snapping.len(), 2);
+        assert_eq!(
+            options.snapping[0].bearing,
+            Some(routing::Bearing {
+                value_deg: 90.0,
+                range_deg: 20.0
+            })
+        );
+        assert_eq!(
+            options.snapping[0].approach,
+            routing::Approach::Unrestricted
+        );
+        assert_eq!(options.snapping[1].bearing, None);
+        assert_eq!(options.snapping[1].approach, routing::Approach::Curb);
+        assert!(options.continue_straight && options.snap_to_any);
+        assert!(options.annotations.weight && options.annotations.distance);
+        assert!(!options.annotations.duration);
+        let plain = parse_route_options(None, 2, 3).unwrap();
+        assert!(plain.snapping.is_empty() && plain.exclude.is_empty());
     }
 
     #[test]

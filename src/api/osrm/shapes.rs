@@ -38,6 +38,9 @@ pub struct OsrmAnnotation {
     pub duration: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed: Option<Vec<f64>>,
+    /// The route's `weight_name` per segment (duration or distance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weight: Option<Vec<f64>>,
 }
 
 /// A lane at an intersection (from `turn:lanes`), left to right.

@@ -1,0 +1,353 @@
+//! OSRM's query options on the engine and over HTTP: `exclude`, `bearings`, `approaches`,
+//! `continue_straight`, `snapping`, annotations that match the geometry, and the error of
+//! a point whose nearest road is out of reach. The navigation town
+//! (fixtures/osm/nav_town.osm, right-hand traffic) has a motorway; malta
+//! (../shared/osm/malta.osm.pbf, read in place; © OpenStreetMap contributors, ODbL 1.0)
+//! has the Gozo ferry.
+
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
+use ecoroute::api::state::{AppState, Limits};
+use ecoroute::geometry::geodesy::bearing_deg;
+use ecoroute::graph::build::{BuildOptions, build_from_xml};
+use ecoroute::powertrain::presets;
+use ecoroute::routing::steps::{StepRequest, route_steps};
+use ecoroute::routing::{
+    Approach, Bearing, Include, Objective, RouteEngine, RouteRequest, RoutingError,
+    WaypointSnapping,
+};
+use ecoroute::synth::drivers;
+
+use crate::common::{call, get, malta_engine, osrm_coords};
+
+const NAV_TOWN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/osm/nav_town.osm");
+const LON0: f64 = 12.0;
+const LAT0: f64 = 45.0;
+
+fn at(x_m: f64, y_m: f64) -> [f64; 2] {
+    let m_per_deg_lat = 6_371_008.8_f64.to_radians();
+    let m_per_deg_lon = m_per_deg_lat * LAT0.to_radians().cos();
+    [LON0 + x_m / m_per_deg_lon, LAT0 + y_m / m_per_deg_lat]
+}
+
+fn nav_engine() -> Arc<RouteEngine> {
+    static ENGINE: OnceLock<Arc<RouteEngine>> = OnceLock::new();
+    ENGINE
+        .get_or_init(|| {
+            let (graph, _) = build_from_xml(Path::new(NAV_TOWN), &BuildOptions::default())
+                .expect("nav town builds");
+            Arc::new(RouteEngine::new(Arc::new(graph)).expect("engine"))
+        })
+        .clone()
+}
+
+fn request(points: Vec<[f64; 2]>) -> RouteRequest {
+    let mut req = RouteRequest::new(
+        points,
+        presets::get("volt-2013").expect("preset"),
+        drivers::get("typical").expect("preset"),
+    );
+    req.objective = Objective::Time;
+    req
+}
+
+/// The heading of the edge a waypoint snapped to (the town's roads are straight).
+fn start_heading(engine: &RouteEngine, req: &RouteRequest) -> f64 {
+    let resp = engine.route(req).expect("route");
+    let shape = engine.graph().edge_shape(resp.waypoints[0].edge);
+    bearing_deg(shape[0], shape[shape.len() - 1])
+}
+
+fn near(heading: f64, want: f64) -> bool {
+    let d = (heading - want).rem_euclid(360.0);
+    d.min(360.0 - d) < 5.0
+}
+
+fn names_driven(engine: &RouteEngine, req: &RouteRequest) -> Vec<String> {
+    let mut req = req.clone();
+    req.include = Include {
+        steps: true,
+        ..Include::default()
+    };
+    let resp = engine.route(&req).expect("route");
+    route_steps(
+        engine.graph(),
+        &resp.routes[0],
+        &resp.waypoints,
+        StepRequest::default(),
+    )
+    .into_iter()
+    .flatten()
+    .map(|s| s.name)
+    .collect()
+}
+
+#[test]
+fn exclude_motorway_routes_around_it() {
+    let e = nav_engine();
+    // Service Road to the exit ramp: the only way onto it is over the M1. Kept off the
+    // motorway (and its links), the destination snaps to Service Road, 120 m away.
+    let mut req = request(vec![at(-200.0, -300.0), at(472.0, -420.0)]);
+    req.snap_radius_m = 200.0;
+    let free = e.route(&req).expect("route").routes.remove(0);
+    assert!(
+        names_driven(&e, &req).iter().any(|n| n == "Coast Motorway"),
+        "{:?}",
+        names_driven(&e, &req)
+    );
+    req.exclude.motorway = true;
+    let kept_off = e.route(&req).expect("route").routes.remove(0);
+    let names = names_driven(&e, &req);
+    assert!(!names.iter().any(|n| n == "Coast Motorway"), "{names:?}");
+    assert!(names.iter().all(|n| n == "Service Road"), "{names:?}");
+    assert!(
+        (free.distance_m - kept_off.distance_m).abs() > 50.0,
+        "{} vs {}",
+        free.distance_m,
+        kept_off.distance_m
+    );
+    // The exit ramp is a motorway link: excluded, nothing else lies within the radius.
+    let mut to_ramp = request(vec![at(-200.0, -300.0), at(472.0, -420.0)]);
+    to_ramp.exclude.motorway = true;
+    to_ramp.snap_radius_m = 60.0;
+    let err = e.route(&to_ramp).expect_err("the ramp is excluded");
+    assert!(
+        matches!(err, RoutingError::NoSegment { index: 1, .. }),
+        "{err}"
+    );
+    assert!(err.to_string().contains("exclude=motorway"), "{err}");
+}
+
+#[test]
+fn bearings_pick_the_direction_of_the_start_edge() {
+    let e = nav_engine();
+    // Top Street runs east-west and is two-way.
+    let points = vec![at(150.0, 300.0), at(0.0, 150.0)];
+    let with = |value_deg: f64| {
+        let mut req = request(points.clone());
+        req.snapping = vec![
+            WaypointSnapping {
+                bearing: Some(Bearing {
+                    value_deg,
+                    range_deg: 30.0,
+                }),
+                approach: Approach::Unrestricted,
+            },
+            WaypointSnapping::default(),
+        ];
+        req
+    };
+    assert!(near(start_heading(&e, &with(90.0)), 90.0));
+    assert!(near(start_heading(&e, &with(270.0)), 270.0));
+    // Heading east, the route has to come back round: longer than setting off west.
+    let east = e.route(&with(90.0)).expect("route").routes.remove(0);
+    let west = e.route(&with(270.0)).expect("route").routes.remove(0);
+    assert!(east.distance_m > west.distance_m + 100.0);
+    // No road within the radius runs north there.
+    let mut north = with(0.0);
+    north.snap_radius_m = 100.0;
+    let err = e.route(&north).expect_err("nothing runs north");
+    assert!(err.to_string().contains("bearing 0,30"), "{err}");
+}
+
+#[test]
+fn curb_approach_starts_with_the_point_on_the_kerb_side() {
+    let e = nav_engine();
+    // Right-hand traffic: north of Top Street the kerb side is that of westbound traffic.
+    let curb = |y_m: f64| {
+        let mut req = request(vec![at(150.0, y_m), at(0.0, 150.0)]);
+        req.snapping = vec![
+            WaypointSnapping {
+                bearing: None,
+                approach: Approach::Curb,
+            },
+            WaypointSnapping::default(),
+        ];
+        req
+    };
+    assert!(near(start_heading(&e, &curb(310.0)), 270.0));
+    assert!(near(start_heading(&e, &curb(290.0)), 90.0));
+}
+
+#[test]
+fn continue_straight_forbids_turning_at_a_via() {
+    let e = nav_engine();
+    // Along Top Street, then back behind the via.
+    let mut req = request(vec![at(-200.0, 300.0), at(200.0, 300.0), at(-100.0, 300.0)]);
+    let turned = e.route(&req).expect("route").routes.remove(0);
+    req.continue_straight = true;
+    let straight = e.route(&req).expect("route").routes.remove(0);
+    assert!(
+        (turned.distance_m - 700.0).abs() < 10.0,
+        "{}",
+        turned.distance_m
+    );
+    assert!(
+        straight.distance_m > turned.distance_m + 500.0,
+        "{} vs {}",
+        straight.distance_m,
+        turned.distance_m
+    );
+}
+
+#[test]
+fn exclude_ferry_keeps_gozo_out_of_reach() {
+    let e = malta_engine();
+    // Valletta to Victoria (Gozo).
+    let mut req = request(vec![[14.5120, 35.8975], [14.2400, 36.0440]]);
+    let crossing = e.route(&req).expect("over the ferry");
+    assert!(crossing.routes[0].distance_m > 20_000.0);
+    req.exclude.ferry = true;
+    let err = e.route(&req).expect_err("no ferry, no Gozo");
+    assert!(matches!(err, RoutingError::Unreachable { .. }), "{err:?}");
+}
+
+#[test]
+fn annotations_have_one_entry_per_geometry_segment_on_malta() {
+    let e = malta_engine();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(crate::common::MALTA_PAIRS).expect("pairs"))
+            .expect("JSON");
+    let lonlat = |v: &serde_json::Value| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()];
+    let mut checked = 0;
+    for pair in json["pairs"].as_array().expect("pairs").iter().take(40) {
+        let mut req = request(vec![lonlat(&pair["from"]), lonlat(&pair["to"])]);
+        req.include = Include {
+            geometry: true,
+            annotations: true,
+            ..Include::default()
+        };
+        let Ok(resp) = e.route(&req) else { continue };
+        for route in &resp.routes {
+            let segments: usize = route.legs.iter().map(|l| l.annotations.len()).sum();
+            assert_eq!(route.geometry.len(), segments + 1);
+            let length: f64 = route
+                .legs
+                .iter()
+                .flat_map(|l| &l.annotations)
+                .map(|a| a.distance_m)
+                .sum();
+            let duration: f64 = route
+                .legs
+                .iter()
+                .flat_map(|l| &l.annotations)
+                .map(|a| a.duration_s)
+                .sum();
+            // The annotations measure the drawn line, the route adds edge lengths.
+            assert!(
+                (length - route.distance_m).abs() < 1.0 + 0.02 * route.distance_m,
+                "{length} vs {}",
+                route.distance_m
+            );
+            assert!(
+                (duration - route.duration_s).abs() < 0.5 + 0.01 * route.duration_s,
+                "{duration} vs {}",
+                route.duration_s
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 30, "{checked}");
+}
+
+fn malta_state() -> AppState {
+    AppState::new(
+        Arc::clone(&crate::common::malta().graph),
+        Limits::default(),
+        "malta",
+    )
+    .expect("state")
+}
+
+#[tokio::test]
+async fn osrm_options_over_http() {
+    let state = malta_state();
+    let gozo = osrm_coords(&[[14.5120, 35.8975], [14.2400, 36.0440]]);
+    let answer = call(
+        state.clone(),
+        get(&format!("/route/v1/driving/{gozo}?exclude=ferry")),
+    )
+    .await;
+    assert_eq!(answer.json()["code"], "NoRoute", "{}", answer.json());
+    let answer = call(
+        state.clone(),
+        get(&format!("/route/v1/driving/{gozo}?exclude=bridges")),
+    )
+    .await;
+    assert_eq!(answer.json()["code"], "InvalidValue");
+    assert!(
+        answer.json()["message"]
+            .as_str()
+            .unwrap()
+            .contains("exclude"),
+        "{}",
+        answer.json()
+    );
+    for bad in [
+        "approaches=kerb;",
+        "bearings=400,10;",
+        "continue_straight=maybe",
+        "snapping=all",
+        "annotations=weight",
+    ] {
+        let answer = call(
+            state.clone(),
+            get(&format!("/route/v1/driving/{gozo}?{bad}")),
+        )
+        .await;
+        assert_eq!(answer.json()["code"], "InvalidValue", "{bad}");
+        let option = bad.split('=').next().unwrap();
+        assert!(
+            answer.json()["message"].as_str().unwrap().contains(option),
+            "{bad}: {}",
+            answer.json()
+        );
+    }
+    // Valletta to Sliema with every annotation: one per segment of the full geometry.
+    let town = osrm_coords(&[[14.5120, 35.8975], [14.5030, 35.9120]]);
+    let answer = call(
+        state.clone(),
+        get(&format!(
+            "/route/v1/driving/{town}?objective=time&overview=full&geometries=geojson\
+             &annotations=distance,duration,speed,weight&approaches=curb;curb\
+             &continue_straight=true&snapping=any"
+        )),
+    )
+    .await;
+    let json = answer.json();
+    assert_eq!(json["code"], "Ok", "{json}");
+    let route = &json["routes"][0];
+    let points = route["geometry"]["coordinates"].as_array().unwrap().len();
+    let annotation = &route["legs"][0]["annotation"];
+    for key in ["distance", "duration", "speed", "weight"] {
+        assert_eq!(
+            annotation[key].as_array().unwrap().len() + 1,
+            points,
+            "{key}"
+        );
+    }
+    assert_eq!(annotation["weight"], annotation["duration"]);
+}
+
+#[tokio::test]
+async fn a_point_far_from_the_roads_is_told_how_far_the_nearest_is() {
+    let state = malta_state();
+    // 2 km off the coast of Marsaxlokk, with a 500 m radius (the native default).
+    let sea = [14.5700, 35.8250];
+    let body = serde_json::json!({"origin": sea, "destination": [14.5120, 35.8975]});
+    let answer = call(state.clone(), crate::common::post_json("/v1/routes", &body)).await;
+    assert_eq!(answer.json()["code"], "NoSegment");
+    let message = answer.json()["message"].as_str().unwrap().to_string();
+    assert!(message.contains("the nearest road is"), "{message}");
+    // The OSRM endpoints' default radius reaches it, as osrm-routed would.
+    let answer = call(
+        state,
+        get(&format!(
+            "/route/v1/driving/{}",
+            osrm_coords(&[sea, [14.5120, 35.8975]])
+        )),
+    )
+    .await;
+    assert_eq!(answer.json()["code"], "Ok", "{}", answer.json());
+}
