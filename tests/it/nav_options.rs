@@ -10,7 +10,7 @@ use std::sync::{Arc, OnceLock};
 
 use ecoroute::api::state::{AppState, Limits};
 use ecoroute::geometry::geodesy::bearing_deg;
-use ecoroute::graph::build::{BuildOptions, build_from_xml};
+use ecoroute::ingest::{BuildOptions, build_from_xml};
 use ecoroute::powertrain::presets;
 use ecoroute::routing::steps::{StepRequest, route_steps};
 use ecoroute::routing::{
