@@ -156,13 +156,43 @@ paths:
           type: string
       - name: annotations
         in: query
-        description: '`true`, `false`, or a list of `distance`, `duration`, `speed`'
+        description: '`true`, `false`, or a list of `distance`, `duration`, `speed`, `weight` (weight with objective time or distance)'
         required: false
         schema:
           type: string
       - name: radiuses
         in: query
         description: Snapping radius per coordinate (`unlimited` or metres); the largest applies to all
+        required: false
+        schema:
+          type: string
+      - name: exclude
+        in: query
+        description: 'Road classes to keep off: any of `toll`, `motorway`, `ferry`, comma-separated'
+        required: false
+        schema:
+          type: string
+      - name: bearings
+        in: query
+        description: 'Per coordinate `value,range` in degrees (or empty): snap only to a road whose direction of travel is within range'
+        required: false
+        schema:
+          type: string
+      - name: approaches
+        in: query
+        description: 'Per coordinate `curb` or `unrestricted` (or empty): curb arrives and departs with the point on the kerb side of traffic'
+        required: false
+        schema:
+          type: string
+      - name: continue_straight
+        in: query
+        description: '`true` forbids turning around at vias; `false` or `default` (default) allows it'
+        required: false
+        schema:
+          type: string
+      - name: snapping
+        in: query
+        description: '`default` snaps to roads only, `any` to ferries as well'
         required: false
         schema:
           type: string
@@ -2327,6 +2357,14 @@ components:
           items:
             type: number
             format: double
+        weight:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: The route's `weight_name` per segment (duration or distance).
     OsrmGeometry:
       oneOf:
       - type: string
@@ -3140,6 +3178,11 @@ components:
           format: int32
           description: Alternatives wanted besides the best route.
           minimum: 0
+        avoid:
+          type: array
+          items:
+            type: string
+          description: 'Road classes to keep off: any of `toll`, `motorway`, `ferry` (OSRM''s `exclude`).'
         departure_soc:
           type:
           - number
