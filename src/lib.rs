@@ -19,4 +19,5 @@ pub use ecoroute_core::{
 pub mod api;
 pub mod cli;
 pub mod jobs;
+pub mod limits;
 pub mod store;
