@@ -22,6 +22,7 @@ mod deploy_files;
 mod drives_random_paths;
 mod elevation_real;
 mod energy_agreement;
+mod ev_charging;
 mod ev_range;
 mod extracts;
 mod fleet_http;

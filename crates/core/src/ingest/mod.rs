@@ -206,6 +206,8 @@ pub struct BuildSummary {
     /// value's turn (left, right, ...) does not single out the ones meant.
     pub restrictions_ambiguous: u64,
     pub barriers_on_roads: u64,
+    /// `amenity=charging_station` nodes and ways, and how many were snapped to a road.
+    pub charging_stations: crate::graph::stations::StationSummary,
     pub dropped: Dropped,
     pub read: ReadStats,
     pub has_elevation: bool,
@@ -344,6 +346,7 @@ fn build_inner(
         read: data.stats,
         ..BuildSummary::default()
     };
+    let (station_inputs, stations_unplaced) = crate::graph::stations::from_osm(&data);
     let n_osm = data.node_ids.len();
     if n_osm >= u32::MAX as usize {
         return Err(BuildError::TooLarge(n_osm));
@@ -379,6 +382,11 @@ fn build_inner(
     phases.run(Phase::Order, 1, || {
         g.edge_rank = crate::graph::order::nested_dissection_ranks(&g);
     });
+    // Charging stations, snapped to the finished roads.
+    let mut stations = g.add_charging_stations(&station_inputs);
+    stations.found += stations_unplaced;
+    stations.off_road += stations_unplaced;
+    summary.charging_stations = stations;
 
     summary.nodes = g.num_nodes() as u64;
     summary.edges = n_edges as u64;
