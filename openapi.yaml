@@ -3319,6 +3319,13 @@ components:
           items:
             type: string
           description: 'Road classes to keep off: any of `toll`, `motorway`, `ferry` (OSRM''s `exclude`).'
+        charging:
+          oneOf:
+          - $ref: '#/components/schemas/ChargingSpec'
+            description: |-
+              Plan the charging stops the trip needs (battery cars): one route, least total time
+              (driving plus charging), with `charging_stops`.
+          - type: 'null'
         departure_soc:
           type:
           - number
