@@ -38,6 +38,11 @@ pub struct Limits {
     pub default_snap_radius_m: f64,
     /// Largest snapping radius a request (or a job) may ask for.
     pub max_snap_radius_m: f64,
+    /// Snapping radius of the OSRM endpoints when `radiuses` names none: osrm-routed has
+    /// no limit, so this is large enough that an OSRM client gets a route wherever
+    /// osrm-routed gives one (a point on an island a clipped extract's build dropped
+    /// snaps to the nearest connected road).
+    pub osrm_snap_radius_m: f64,
     /// Most features in one map overlay answer.
     pub max_features: usize,
 }
@@ -57,6 +62,7 @@ impl Default for Limits {
             max_cycle_samples: 100_000,
             default_snap_radius_m: SERVICE_SNAP_RADIUS_M,
             max_snap_radius_m: 5_000.0,
+            osrm_snap_radius_m: 5_000.0,
             max_features: 10_000,
         }
     }
@@ -100,6 +106,13 @@ impl Limits {
                 flag: "max-snap-radius-m",
                 rule: format!("at least --snap-radius-m ({})", self.default_snap_radius_m),
                 got: self.max_snap_radius_m.to_string(),
+            });
+        }
+        if !(self.osrm_snap_radius_m > 0.0 && self.osrm_snap_radius_m <= self.max_snap_radius_m) {
+            return Err(LimitsError::Invalid {
+                flag: "osrm-snap-radius-m",
+                rule: format!("in (0, --max-snap-radius-m ({})]", self.max_snap_radius_m),
+                got: self.osrm_snap_radius_m.to_string(),
             });
         }
         if self.max_in_flight == 0 {

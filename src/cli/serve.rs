@@ -83,6 +83,9 @@ pub struct Args {
     /// Largest snapping radius a request may ask for, metres.
     #[arg(long, env = "ECOROUTE_MAX_SNAP_RADIUS_M", default_value_t = Limits::default().max_snap_radius_m)]
     pub max_snap_radius_m: f64,
+    /// Snapping radius of the OSRM endpoints when `radiuses` names none, metres.
+    #[arg(long, env = "ECOROUTE_OSRM_SNAP_RADIUS_M", default_value_t = Limits::default().osrm_snap_radius_m)]
+    pub osrm_snap_radius_m: f64,
     /// Most features in one /v1/map/features answer.
     #[arg(long, env = "ECOROUTE_MAX_FEATURES", default_value_t = Limits::default().max_features)]
     pub max_features: usize,
@@ -137,6 +140,7 @@ impl Args {
             max_cycle_samples: self.max_cycle_samples,
             default_snap_radius_m: self.snap_radius_m,
             max_snap_radius_m: self.max_snap_radius_m,
+            osrm_snap_radius_m: self.osrm_snap_radius_m,
             max_features: self.max_features,
         };
         limits.check()?;

@@ -125,6 +125,10 @@ impl JobLimitsArgs {
         let limits = Limits {
             default_snap_radius_m: self.snap_radius_m,
             max_snap_radius_m: self.max_snap_radius_m,
+            // A worker serves no OSRM endpoint; keep the check satisfied.
+            osrm_snap_radius_m: self
+                .max_snap_radius_m
+                .min(Limits::default().osrm_snap_radius_m),
             ..Limits::default()
         };
         limits.check()?;

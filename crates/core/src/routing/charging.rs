@@ -325,7 +325,7 @@ mod tests {
 use serde::Serialize;
 
 use super::costing::TIME_METRIC;
-use super::engine::{RouteEngine, Snapped, invalid};
+use super::engine::{RouteEngine, SnapFilter, Snapped, invalid};
 use super::score::{DriveMemo, ScoreContext, score_route_with};
 use super::search::Endpoint;
 use super::{CandidateKind, RouteRequest, RouteResponse, RoutingError, ScoredRoute};
@@ -478,7 +478,9 @@ impl RouteEngine {
         }
         for &(_, i) in &by_detour {
             let s = &g.charging_stations[i];
-            if let Ok(snapped) = self.snap_one(0, s.road_lonlat, MAX_STATION_SNAP_M) {
+            if let Ok(snapped) =
+                self.snap_one(0, s.road_lonlat, MAX_STATION_SNAP_M, &SnapFilter::default())
+            {
                 nodes.push(snapped);
                 station_of_node.push(Some(i));
             }
@@ -658,7 +660,8 @@ impl RouteEngine {
         let time_w = self.fastest_weighting();
         let time_m = self.metric(TIME_METRIC, true, &time_w);
         let owned: Vec<Snapped> = chain.iter().map(|s| (*s).clone()).collect();
-        let legs = self.with_space(|space| self.legs_under((&time_m, &time_w), &owned, space))?;
+        let legs =
+            self.with_space(|space| self.legs_under((&time_m, &time_w), &owned, space, false))?;
         let fresh = EnergyAccumulator::with_initial_soc(&req.vehicle, departure_soc)
             .map_err(|e| invalid("vehicle", e.to_string()))?;
         let waypoints: Vec<_> = owned.iter().map(|s| s.waypoint).collect();

@@ -4,7 +4,7 @@
 //! decided here and nowhere else.
 
 use super::search::Weighting;
-use super::types::{CandidateKind, Objective, SignalPolicy};
+use super::types::{CandidateKind, Exclude, Objective, SignalPolicy};
 use super::weights::{
     DistanceWeighting, EnergyProfile, ProfileCost, ProfileWeighting, TimeWeighting, TurnTable,
 };
@@ -54,7 +54,8 @@ impl Weighting for Costing<'_> {
 /// A costing with the cache key of its customized metric.
 pub struct KeyedCosting<'a> {
     pub kind: CandidateKind,
-    pub costing: Costing<'a>,
+    /// The kind's costing with the request's excluded classes closed.
+    pub costing: Excluding<'a, Costing<'a>>,
     /// Names the costing exactly: two costings with one key weigh every edge alike.
     pub metric_key: String,
     /// Kept in the cache whatever its size (time and distance serve every request).
@@ -71,6 +72,9 @@ pub struct CostingFactory<'a> {
     pub policy: SignalPolicy,
     /// Money per Wh of source energy and per second, with the `cost` objective.
     pub money: Option<(f64, f64)>,
+    /// Classes the request keeps off: each exclusion is a metric of its own (cached
+    /// under the kind's key with ` exclude=<classes>`, never pinned).
+    pub exclude: Exclude,
 }
 
 impl<'a> CostingFactory<'a> {
@@ -113,9 +117,17 @@ impl<'a> CostingFactory<'a> {
             }
             CandidateKind::Alternative => return None,
         };
+        let (metric_key, pinned) = if self.exclude.is_empty() {
+            (metric_key, pinned)
+        } else {
+            (
+                format!("{metric_key} exclude={}", self.exclude.key()),
+                false,
+            )
+        };
         Some(KeyedCosting {
             kind,
-            costing,
+            costing: Excluding::new(self.graph, self.exclude, costing),
             metric_key,
             pinned,
         })
@@ -161,4 +173,44 @@ pub fn money_rates(vehicle: &Vehicle, objective: &Objective) -> Option<(f64, f64
         Powertrain::Combustion(c) => price_per_litre / c.fuel_energy_wh_per_l,
     };
     Some((per_wh, value_of_time_per_hour / 3600.0))
+}
+
+/// `inner` with the edges of the excluded classes closed: no turn leads onto them, so the
+/// hierarchy customized with it routes around them (or finds no route).
+pub struct Excluding<'a, W> {
+    inner: W,
+    graph: &'a RoadGraph,
+    exclude: Exclude,
+}
+
+impl<'a, W: Weighting> Excluding<'a, W> {
+    pub fn new(graph: &'a RoadGraph, exclude: Exclude, inner: W) -> Self {
+        Self {
+            inner,
+            graph,
+            exclude,
+        }
+    }
+
+    fn closed(&self, edge: u32) -> bool {
+        !self.exclude.is_empty() && self.exclude.excludes(self.graph, edge)
+    }
+}
+
+impl<W: Weighting> Weighting for Excluding<'_, W> {
+    fn edge_cost(&self, edge: u32) -> f64 {
+        if self.closed(edge) {
+            f64::INFINITY
+        } else {
+            self.inner.edge_cost(edge)
+        }
+    }
+
+    fn turn_cost(&self, from: u32, to: u32) -> Option<f64> {
+        if self.closed(to) {
+            None
+        } else {
+            self.inner.turn_cost(from, to)
+        }
+    }
 }

@@ -5,8 +5,8 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
-use crate::geometry::geodesy::haversine_m;
-use crate::graph::snap::{SnapError, SnapIndex};
+use crate::geometry::geodesy::{bearing_deg, haversine_m};
+use crate::graph::snap::{Snap, SnapError, SnapIndex};
 use crate::graph::{NO_EDGE, RoadGraph, edge_flags};
 use crate::powertrain::{EnergyAccumulator, Powertrain, Vehicle};
 use crate::synth::Driver;
@@ -21,9 +21,11 @@ use super::error::RoutingError;
 use super::reach::ReachSpace;
 use super::score::{DriveMemo, ScoreContext, score_route_with};
 use super::search::{self, AlternativeCriteria, EdgePath, Endpoint, SearchSpace, Weighting};
+use super::steps;
 use super::types::{
-    CandidateKind, MAX_ALTERNATIVES, MAX_MATRIX_CELLS, MAX_VIAS, MatrixRequest, MatrixResponse,
-    Objective, RouteRequest, RouteResponse, Savings, ScoredRoute, SignalPolicy, SnappedWaypoint,
+    Approach, CandidateKind, Exclude, MAX_ALTERNATIVES, MAX_MATRIX_CELLS, MAX_VIAS, MatrixRequest,
+    MatrixResponse, Objective, RouteRequest, RouteResponse, Savings, ScoredRoute, SignalPolicy,
+    SnappedWaypoint, WaypointSnapping,
 };
 use super::weights::{
     DistanceWeighting, EnergyProfile, ProfileCost, ProfileWeighting, TimeWeighting, TurnTable,
@@ -49,6 +51,10 @@ pub const BUCKET_CACHE_BYTES: usize = 64 << 20;
 /// How many nearest roads snapping looks at, so a ferry line nearest to a point does not
 /// hide the road beside it.
 const SNAP_ROADS: usize = 4;
+/// How many it looks at when a filter (exclude, bearings, approaches) refused those.
+const SNAP_ROADS_FILTERED: usize = 64;
+/// How far the error of a point with no road within its radius looks for the nearest.
+const NEAREST_BEYOND_M: f64 = 50_000.0;
 
 /// Routes, matrices and nearest-road queries on one graph. Shareable across threads.
 pub struct RouteEngine {
@@ -275,71 +281,82 @@ impl RouteEngine {
         self.spaces.with(&self.cch, f)
     }
 
-    /// Snaps `lonlat` to the nearest drivable (non-ferry) road within `radius_m`.
+    /// Snaps `lonlat` to the nearest road within `radius_m` that `filter` admits: both
+    /// directions of a two-way road, or the ones its bearing and approach allow.
     pub(super) fn snap_one(
         &self,
         index: usize,
         lonlat: [f64; 2],
         radius_m: f64,
+        filter: &SnapFilter,
     ) -> Result<Snapped, RoutingError> {
         check_coordinate(index, lonlat)?;
         let g = &*self.graph;
-        let snaps = self
-            .snap
-            .snap_candidates(g, LonLat::from(lonlat), radius_m, SNAP_ROADS)
-            .map_err(|e| match e {
-                SnapError::NothingWithin { .. } => RoutingError::NoSegment {
-                    index,
-                    max_distance_m: radius_m,
-                },
-                SnapError::InvalidCoordinate { .. } => RoutingError::InvalidCoordinate {
-                    index,
-                    lon: lonlat[0],
-                    lat: lonlat[1],
-                    reason: "outside the valid range",
-                },
-                SnapError::InvalidMaxDistance(d) => {
-                    invalid("snap_radius_m", format!("{d} is not a positive distance"))
-                }
-            })?;
-        let road: Vec<_> = snaps
-            .iter()
-            .filter(|s| !g.has_flag(s.edge, edge_flags::FERRY))
-            .collect();
-        let Some(first) = road.first() else {
-            return Err(RoutingError::NoSegment {
-                index,
-                max_distance_m: radius_m,
-            });
-        };
-        let twin = g.edge_reverse[first.edge as usize];
-        let mut endpoints = Vec::with_capacity(2);
-        for s in &road {
-            if s.edge == first.edge || (twin != NO_EDGE && s.edge == twin) {
-                let len = f64::from(g.edge_length_m[s.edge as usize]);
-                let fraction = if len > 0.0 {
-                    (s.offset_m / len).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                if !endpoints.iter().any(|p: &Endpoint| p.edge == s.edge) {
-                    endpoints.push(Endpoint {
-                        edge: s.edge,
-                        fraction,
+        let mut refused = Refused::default();
+        // Few roads are looked at first; a filter that refuses them all widens the look.
+        for roads in [SNAP_ROADS, SNAP_ROADS_FILTERED] {
+            let snaps = match self
+                .snap
+                .snap_candidates(g, LonLat::from(lonlat), radius_m, roads)
+            {
+                Ok(snaps) => snaps,
+                Err(SnapError::NothingWithin { .. }) => {
+                    return Err(RoutingError::NoSegment {
+                        index,
+                        max_distance_m: radius_m,
+                        detail: self.nearest_beyond(lonlat, radius_m),
                     });
                 }
+                Err(SnapError::InvalidCoordinate { .. }) => {
+                    return Err(RoutingError::InvalidCoordinate {
+                        index,
+                        lon: lonlat[0],
+                        lat: lonlat[1],
+                        reason: "outside the valid range",
+                    });
+                }
+                Err(SnapError::InvalidMaxDistance(d)) => {
+                    return Err(invalid(
+                        "snap_radius_m",
+                        format!("{d} is not a positive distance"),
+                    ));
+                }
+            };
+            let admitted: Vec<_> = snaps
+                .iter()
+                .filter(|s| filter.admits(g, lonlat, s, &mut refused))
+                .collect();
+            if let Some(first) = admitted.first() {
+                return Ok(snapped_on(g, lonlat, first, &admitted));
+            }
+            let roads_seen = snaps
+                .iter()
+                .enumerate()
+                .filter(|&(i, s)| i == 0 || snaps[i - 1].edge != g.edge_reverse[s.edge as usize])
+                .count();
+            if roads_seen < roads {
+                break; // every road within the radius was looked at
             }
         }
-        Ok(Snapped {
-            waypoint: SnappedWaypoint {
-                input_lonlat: lonlat,
-                location_lonlat: first.point_lonlat,
-                distance_m: first.distance_m,
-                edge: first.edge,
-                offset_m: first.offset_m,
-            },
-            endpoints,
+        Err(RoutingError::NoSegment {
+            index,
+            max_distance_m: radius_m,
+            detail: refused.detail(filter),
         })
+    }
+
+    /// "; the nearest road is 340 m away": said when nothing lies within the radius.
+    fn nearest_beyond(&self, lonlat: [f64; 2], radius_m: f64) -> String {
+        match self
+            .snap
+            .snap(&self.graph, LonLat::from(lonlat), NEAREST_BEYOND_M)
+        {
+            Ok(s) => format!(
+                "; the nearest road is {:.0} m away (a larger radius reaches it)",
+                s.distance_m.max(radius_m)
+            ),
+            Err(_) => format!("; there is no road within {} km", NEAREST_BEYOND_M / 1000.0),
+        }
     }
 
     /// Where `lonlat` snaps and the endpoints a search starts or ends at there.
@@ -349,7 +366,7 @@ impl RouteEngine {
         lonlat: [f64; 2],
         radius_m: f64,
     ) -> Result<(SnappedWaypoint, Vec<Endpoint>), RoutingError> {
-        self.snap_one(index, lonlat, radius_m)
+        self.snap_one(index, lonlat, radius_m, &SnapFilter::default())
             .map(|s| (s.waypoint, s.endpoints))
     }
 
@@ -376,7 +393,8 @@ impl RouteEngine {
         lonlat: [f64; 2],
         radius_m: f64,
     ) -> Result<Vec<Endpoint>, RoutingError> {
-        self.snap_one(0, lonlat, radius_m).map(|s| s.endpoints)
+        self.snap_one(0, lonlat, radius_m, &SnapFilter::default())
+            .map(|s| s.endpoints)
     }
 
     /// The turn table's time weighting (what `Fastest` minimises).
@@ -395,6 +413,7 @@ impl RouteEngine {
             .map_err(|_| RoutingError::NoSegment {
                 index: 0,
                 max_distance_m: NEAREST_RADIUS_M,
+                detail: self.nearest_beyond(at.to_array(), NEAREST_RADIUS_M),
             })?;
         Ok(snaps
             .into_iter()
@@ -487,17 +506,48 @@ impl RouteEngine {
         points
             .iter()
             .enumerate()
-            .map(|(i, &p)| self.snap_one(offset + i, p, radius_m))
+            .map(|(i, &p)| self.snap_one(offset + i, p, radius_m, &SnapFilter::default()))
             .collect()
     }
 
-    /// One best path per leg under `w` (customized as `metric`).
+    /// The request's waypoints, each snapped with its bearing and approach.
+    fn snap_request(&self, req: &RouteRequest) -> Result<Vec<Snapped>, RoutingError> {
+        if !req.snapping.is_empty() && req.snapping.len() != req.waypoints.len() {
+            return Err(invalid(
+                "snapping",
+                format!(
+                    "{} bearings or approaches for {} waypoints",
+                    req.snapping.len(),
+                    req.waypoints.len()
+                ),
+            ));
+        }
+        req.waypoints
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                let filter = SnapFilter {
+                    exclude: req.exclude,
+                    any: req.snap_to_any,
+                    waypoint: req.snapping.get(i).copied().unwrap_or_default(),
+                };
+                self.snap_one(i, p, req.snap_radius_m, &filter)
+            })
+            .collect()
+    }
+
+    /// One best path per leg under `w` (customized as `metric`). With
+    /// `continue_straight`, the best legs that leave every via on the edge they arrived on.
     pub(super) fn legs_under<W: Weighting>(
         &self,
         (metric, w): (&Metric, &W),
         snapped: &[Snapped],
         space: &mut CchSpace,
+        continue_straight: bool,
     ) -> Result<Vec<EdgePath>, RoutingError> {
+        if continue_straight && snapped.len() > 2 {
+            return self.legs_straight_through((metric, w), snapped, space);
+        }
         snapped
             .windows(2)
             .enumerate()
@@ -517,6 +567,66 @@ impl RouteEngine {
                 })
             })
             .collect()
+    }
+
+    /// The cheapest legs with no turning around at a via: a dynamic programme over the
+    /// directions each via is passed in (the same endpoint ends one leg and starts the
+    /// next), so a via on a two-way road costs up to four queries per leg.
+    fn legs_straight_through<W: Weighting>(
+        &self,
+        (metric, w): (&Metric, &W),
+        snapped: &[Snapped],
+        space: &mut CchSpace,
+    ) -> Result<Vec<EdgePath>, RoutingError> {
+        type Best = Option<(f64, Vec<EdgePath>)>;
+        let mut best: Vec<Best> = snapped[0]
+            .endpoints
+            .iter()
+            .map(|_| Some((0.0, Vec::new())))
+            .collect();
+        for (k, pair) in snapped.windows(2).enumerate() {
+            let (sources, targets) = (&pair[0].endpoints, &pair[1].endpoints);
+            let mut next: Vec<Best> = vec![None; targets.len()];
+            for (source, so_far) in sources.iter().zip(&best) {
+                let Some((cost, legs)) = so_far else {
+                    continue;
+                };
+                for (target, slot) in targets.iter().zip(next.iter_mut()) {
+                    let Some(path) = query::shortest_path(
+                        &self.cch,
+                        metric,
+                        &self.graph,
+                        w,
+                        space,
+                        std::slice::from_ref(source),
+                        std::slice::from_ref(target),
+                    ) else {
+                        continue;
+                    };
+                    let total = cost + path.cost;
+                    if slot.as_ref().is_none_or(|(b, _)| total < *b) {
+                        let mut legs = legs.clone();
+                        legs.push(path);
+                        *slot = Some((total, legs));
+                    }
+                }
+            }
+            if next.iter().all(Option::is_none) {
+                return Err(RoutingError::Unreachable {
+                    from_index: k,
+                    to_index: k + 1,
+                });
+            }
+            best = next;
+        }
+        best.into_iter()
+            .flatten()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, legs)| legs)
+            .ok_or(RoutingError::Unreachable {
+                from_index: 0,
+                to_index: snapped.len() - 1,
+            })
     }
 
     /// The buckets of `targets` for a matrix of profile `profile_id`, reused while the
@@ -652,6 +762,7 @@ impl RouteEngine {
             profile_id: &profile_id,
             policy: req.signals,
             money: costing::money_rates(&req.vehicle, &req.objective),
+            exclude: req.exclude,
         };
         let searches = self.customized(factory.all());
         let objective = costing::objective_kind(&req.objective, factory.money.is_some());
@@ -668,7 +779,7 @@ impl RouteEngine {
 
     /// Snaps every waypoint; two consecutive ones at the same place are refused.
     fn snap_waypoints(&self, req: &RouteRequest) -> Result<Vec<Snapped>, RoutingError> {
-        let snapped = self.snap_all(&req.waypoints, req.snap_radius_m, 0)?;
+        let snapped = self.snap_request(req)?;
         for (i, pair) in snapped.windows(2).enumerate() {
             let (a, b) = (&pair[0].waypoint, &pair[1].waypoint);
             if haversine_m(a.location_lonlat, b.location_lonlat) < SAME_PLACE_M {
@@ -755,7 +866,8 @@ impl RouteEngine {
                 if searched_objective && c.kind == objective {
                     continue;
                 }
-                let legs = self.legs_under((metric, &c.costing), snapped, space)?;
+                let legs =
+                    self.legs_under((metric, &c.costing), snapped, space, req.continue_straight)?;
                 found.push((c.kind, legs));
             }
             Ok(found)
@@ -978,6 +1090,137 @@ impl RouteEngine {
             sources: sources.iter().map(|s| s.waypoint).collect(),
             destinations: destinations.iter().map(|s| s.waypoint).collect(),
         })
+    }
+}
+
+/// What a waypoint may snap to: not an excluded class, not a ferry (unless `any`), and a
+/// direction its bearing and approach admit.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct SnapFilter {
+    exclude: Exclude,
+    any: bool,
+    waypoint: WaypointSnapping,
+}
+
+/// Why the snaps looked at were refused, for the error when none is left.
+#[derive(Debug, Default)]
+struct Refused {
+    ferry: bool,
+    excluded: bool,
+    bearing: bool,
+    approach: bool,
+}
+
+impl Refused {
+    fn detail(&self, filter: &SnapFilter) -> String {
+        let mut why = Vec::new();
+        if self.ferry {
+            why.push("ferries (snapping=any snaps to them)".to_string());
+        }
+        if self.excluded {
+            why.push(format!("exclude={}", filter.exclude.key()));
+        }
+        if let (true, Some(b)) = (self.bearing, filter.waypoint.bearing) {
+            why.push(format!("bearing {},{}", b.value_deg, b.range_deg));
+        }
+        if self.approach {
+            why.push("approach=curb".to_string());
+        }
+        if why.is_empty() {
+            String::new()
+        } else {
+            format!("; the roads within it are refused by {}", why.join(" and "))
+        }
+    }
+}
+
+impl SnapFilter {
+    fn admits(&self, g: &RoadGraph, input: [f64; 2], s: &Snap, refused: &mut Refused) -> bool {
+        if !self.any && g.has_flag(s.edge, edge_flags::FERRY) {
+            refused.ferry = true;
+            return false;
+        }
+        if self.exclude.excludes(g, s.edge) {
+            refused.excluded = true;
+            return false;
+        }
+        let (a, b) = segment_at(g, s.edge, s.offset_m);
+        if let Some(bearing) = self.waypoint.bearing
+            && !bearing.admits(bearing_deg(a, b))
+        {
+            refused.bearing = true;
+            return false;
+        }
+        // Curb: on a two-way road, the direction that has the point on the side traffic
+        // keeps to (a one-way road is driven as it goes).
+        if self.waypoint.approach == Approach::Curb && g.edge_reverse[s.edge as usize] != NO_EDGE {
+            let cross = cross_z(a, b, input);
+            let keep_left = steps::driving_side(input) == "left";
+            let on_curb = if keep_left { cross > 0.0 } else { cross < 0.0 };
+            if !on_curb {
+                refused.approach = true;
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// The shape segment of `edge` that holds `offset_m`, in the edge's direction.
+fn segment_at(g: &RoadGraph, edge: u32, offset_m: f64) -> ([f64; 2], [f64; 2]) {
+    let shape = g.edge_shape(edge);
+    let mut along_m = 0.0;
+    for w in shape.windows(2) {
+        let length_m = haversine_m(w[0], w[1]);
+        if along_m + length_m >= offset_m && length_m > 0.0 {
+            return (w[0], w[1]);
+        }
+        along_m += length_m;
+    }
+    match shape {
+        [.., a, b] => (*a, *b),
+        _ => ([0.0; 2], [0.0; 2]),
+    }
+}
+
+/// The z of `(b - a) × (p - a)` in a local flat frame: positive when `p` is left of the
+/// line from `a` to `b`.
+fn cross_z(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+    let cos_lat = a[1].to_radians().cos();
+    let (bx, by) = ((b[0] - a[0]) * cos_lat, b[1] - a[1]);
+    let (px, py) = ((p[0] - a[0]) * cos_lat, p[1] - a[1]);
+    bx * py - by * px
+}
+
+/// The waypoint on the first admitted snap, with every admitted direction of that road.
+fn snapped_on(g: &RoadGraph, input: [f64; 2], first: &Snap, admitted: &[&Snap]) -> Snapped {
+    let twin = g.edge_reverse[first.edge as usize];
+    let mut endpoints = Vec::with_capacity(2);
+    for s in admitted {
+        if s.edge == first.edge || (twin != NO_EDGE && s.edge == twin) {
+            let len = f64::from(g.edge_length_m[s.edge as usize]);
+            let fraction = if len > 0.0 {
+                (s.offset_m / len).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            if !endpoints.iter().any(|p: &Endpoint| p.edge == s.edge) {
+                endpoints.push(Endpoint {
+                    edge: s.edge,
+                    fraction,
+                });
+            }
+        }
+    }
+    Snapped {
+        waypoint: SnappedWaypoint {
+            input_lonlat: input,
+            location_lonlat: first.point_lonlat,
+            distance_m: first.distance_m,
+            edge: first.edge,
+            offset_m: first.offset_m,
+        },
+        endpoints,
     }
 }
 
