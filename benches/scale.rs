@@ -17,6 +17,7 @@ use ecoroute::graph::order::nested_dissection_ranks;
 use ecoroute::graph::{EdgeCurve, NO_EDGE, RoadClass, RoadGraph, StopControl, TurnRestriction};
 use ecoroute::ingest::{BuildOptions, NoProgress, build_from_file};
 use ecoroute::powertrain::presets;
+use ecoroute::routing::isochrone::IsochroneRequest;
 use ecoroute::routing::weights::{ProfileCost, ProfileWeighting};
 use ecoroute::routing::{
     Include, MatrixRequest, Objective, RouteEngine, RouteRequest, SignalPolicy,
@@ -372,6 +373,39 @@ fn main() {
     let energy_s = t.elapsed().as_secs_f64();
     println!(
         "energy profile {profile_s:.1} s; customization: time {time_s:.2} s, energy {energy_s:.2} s"
+    );
+
+    // Energy isochrones from 20 points of the tiled graph (issue 16): one request with the
+    // malta benchmark's three budgets, search and hulls.
+    let mut iso_ms = Vec::new();
+    let mut y = 777u64;
+    for _ in 0..20 {
+        y = y
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let origin = g.node_lonlat[(y >> 33) as usize % g.num_nodes()];
+        let req = IsochroneRequest {
+            origin,
+            vehicle: vehicle.clone(),
+            driver: driver.clone(),
+            departure_soc: Some(0.5),
+            min_soc: 0.0,
+            budgets_wh: vec![500.0, 1000.0, 2000.0],
+            budgets_s: Vec::new(),
+            signals: SignalPolicy::default(),
+            snap_radius_m: 500.0,
+            include_edges: false,
+        };
+        let t = Instant::now();
+        if engine.isochrones(&req).is_ok() {
+            iso_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    println!(
+        "isochrone, budgets 500/1000/2000 Wh (search + hulls): p50 {:.1} ms p95 {:.1} ms ({} origins)",
+        pct(&mut iso_ms, 0.5),
+        pct(&mut iso_ms, 0.95),
+        iso_ms.len()
     );
 
     // Random pairs over the whole tiled area (most cross several copies).
