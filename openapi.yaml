@@ -186,7 +186,7 @@ paths:
           type: string
       - name: annotations
         in: query
-        description: '`true`, `false`, or a list of `distance`, `duration`, `speed`, `weight` (weight with objective time or distance)'
+        description: '`true`, `false`, or a list of `distance`, `duration`, `speed`, `weight` (weight with objective time or distance), `nodes`'
         required: false
         schema:
           type: string
@@ -335,6 +335,12 @@ paths:
       - name: snapping
         in: query
         description: '`any` also snaps to ferries; `default` does not'
+        required: false
+        schema:
+          type: string
+      - name: exclude
+        in: query
+        description: 'Road classes to keep off: any of `toll`, `motorway`, `ferry`, comma-separated; no point snaps to them and no path uses them'
         required: false
         schema:
           type: string
@@ -2321,6 +2327,17 @@ components:
         energy_wh:
           type: number
           format: double
+        osm_node_ids:
+          type:
+          - array
+          - 'null'
+          items:
+            type: integer
+            format: int64
+          description: |-
+            With `include.annotations`: the OSM node id of every geometry point of the leg
+            (one more than `annotations`; a snapped waypoint between nodes stands for the node
+            before it at the start and after it at the end).
         steps:
           type:
           - array
@@ -2523,6 +2540,17 @@ components:
           items:
             type: number
             format: double
+        nodes:
+          type:
+          - array
+          - 'null'
+          items:
+            type: integer
+            format: int64
+          description: |-
+            The OSM node id of every geometry point of the leg (one more than the segments);
+            a snapped waypoint between nodes stands for the node before it at the start and
+            the node after it at the end, as osrm-routed reports them.
         speed:
           type:
           - array

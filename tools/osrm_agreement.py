@@ -9,6 +9,9 @@ every later one. Prints the share of OSRM's maneuvers that ecoroute gives identi
 the kinds of disagreement with their counts; then the same share over the pairs whose two
 routes are the same path (every point of each line within SAME_PATH_M of the other), which
 separates guidance from route choice: two routes of equal length can take other streets.
+On those same-path pairs it also compares `annotations=nodes` (the OSM node ids along the
+line): how many pairs have the identical sequence, and the share of OSRM's node ids that
+ecoroute gives in the same order (difflib's matching blocks).
 
 usage: osrm_agreement.py OURS_URL OSRM_URL PAIRS.json [--json OUT.json]
   PAIRS.json: {"pairs": [{"from": [lon, lat], "to": [lon, lat]}, ...]}, e.g.
@@ -33,7 +36,7 @@ SAME_PATH_M = 20.0
 
 def fetch(base, a, b, extra):
     url = (f"{base}/route/v1/driving/{a[0]},{a[1]};{b[0]},{b[1]}"
-           f"?steps=true&overview=full&geometries=geojson{extra}")
+           f"?steps=true&overview=full&geometries=geojson&annotations=nodes{extra}")
     try:
         with urllib.request.urlopen(url, timeout=60) as r:
             return json.load(r)
@@ -126,6 +129,7 @@ def main():
     path_kinds = collections.Counter()
     compared = same = total = 0
     path_pairs = path_same = path_total = 0
+    nodes_identical = nodes_matched = nodes_total = 0
     skipped = collections.Counter()
     detail = []
     for i, p in enumerate(pairs):
@@ -152,6 +156,12 @@ def main():
             path_pairs += 1
             path_same += s
             path_total += len(mt)
+            nt = [n for leg in rt["legs"] for n in leg.get("annotation", {}).get("nodes", [])]
+            no = [n for leg in ro["legs"] for n in leg.get("annotation", {}).get("nodes", [])]
+            nodes_identical += nt == no
+            blocks = difflib.SequenceMatcher(a=nt, b=no, autojunk=False).get_matching_blocks()
+            nodes_matched += sum(b.size for b in blocks)
+            nodes_total += len(nt)
         detail.append({"pair": i, "osrm": mt, "ecoroute": mo, "same": s,
                        "same_path": on_same_path})
     share = 100.0 * same / total if total else 0.0
@@ -169,13 +179,20 @@ def main():
     print("disagreements on the same path, by kind:")
     for kind, n in path_kinds.most_common(25):
         print(f"  {n:5d}  {kind}")
+    nodes_share = 100.0 * nodes_matched / nodes_total if nodes_total else 0.0
+    print(f"annotations=nodes on the same path: identical sequences {nodes_identical} of "
+          f"{path_pairs} pairs; OSRM node ids matched in order {nodes_matched} of {nodes_total} "
+          f"({nodes_share:.2f} %)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"compared": compared, "osrm_maneuvers": total, "identical": same,
                        "share_percent": share, "kinds": kinds, "skipped": skipped,
                        "same_path": {"pairs": path_pairs, "osrm_maneuvers": path_total,
                                      "identical": path_same, "share_percent": path_share,
-                                     "kinds": path_kinds},
+                                     "kinds": path_kinds,
+                                     "nodes": {"identical_pairs": nodes_identical,
+                                               "matched": nodes_matched,
+                                               "osrm_nodes": nodes_total}},
                        "pairs": detail}, f, indent=1)
     return 0
 

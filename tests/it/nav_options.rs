@@ -251,6 +251,70 @@ fn annotations_have_one_entry_per_geometry_segment_on_malta() {
     assert!(checked >= 30, "{checked}");
 }
 
+/// `annotations=nodes`: each geometry point of a leg has its OSM node, the interior points
+/// exactly the node drawn there, a waypoint between nodes the node before it (at the
+/// start) or after it (at the end) on its road, as osrm-routed reports them.
+#[test]
+fn annotation_nodes_are_the_osm_nodes_of_the_geometry() {
+    let e = malta_engine();
+    let g = e.graph();
+    let mut at_node: std::collections::HashMap<i64, [f64; 2]> = Default::default();
+    for (id, p) in g.shape_osm_id.iter().zip(&g.shape_lonlat) {
+        at_node.insert(*id, *p);
+    }
+    assert_eq!(g.shape_osm_id.len(), g.shape_lonlat.len());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(crate::common::MALTA_PAIRS).expect("pairs"))
+            .expect("JSON");
+    let lonlat = |v: &serde_json::Value| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()];
+    let mut checked = 0;
+    for pair in json["pairs"].as_array().expect("pairs").iter().take(30) {
+        let (from, to) = (lonlat(&pair["from"]), lonlat(&pair["to"]));
+        // A via in the middle: legs share their joining point.
+        let via = [(from[0] + to[0]) / 2.0, (from[1] + to[1]) / 2.0];
+        for points in [vec![from, to], vec![from, via, to]] {
+            let mut req = request(points);
+            req.snap_radius_m = 2_000.0;
+            req.include = Include {
+                geometry: true,
+                annotations: true,
+                ..Include::default()
+            };
+            let Ok(resp) = e.route(&req) else { continue };
+            let route = &resp.routes[0];
+            let mut first = 0usize;
+            for (li, leg) in route.legs.iter().enumerate() {
+                assert_eq!(leg.osm_node_ids.len(), leg.annotations.len() + 1);
+                let points = &route.geometry[first..=first + leg.annotations.len()];
+                let n = points.len();
+                for (i, (id, p)) in leg.osm_node_ids.iter().zip(points).enumerate() {
+                    let node = at_node[id];
+                    if i > 0 && i + 1 < n {
+                        assert_eq!(node, *p, "leg {li} point {i}");
+                    } else {
+                        // An end: on the waypoint's road, behind it at the start and
+                        // ahead of it at the end.
+                        let edge = resp.waypoints[li + usize::from(i > 0)].edge;
+                        let shape = g.edge_shape(edge);
+                        assert!(shape.contains(&node), "leg {li} point {i}");
+                        let toward = if i == 0 { points[1] } else { points[n - 2] };
+                        let d = |a: [f64; 2], b: [f64; 2]| {
+                            ecoroute::geometry::geodesy::haversine_m(a, b)
+                        };
+                        assert!(
+                            d(node, toward) + 0.01 >= d(*p, toward) || node == *p,
+                            "leg {li} point {i}: the node is not beyond the waypoint"
+                        );
+                    }
+                }
+                first += leg.annotations.len();
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 40, "{checked}");
+}
+
 fn malta_state() -> AppState {
     AppState::new(
         Arc::clone(&crate::common::malta().graph),
@@ -328,6 +392,96 @@ async fn osrm_options_over_http() {
         );
     }
     assert_eq!(annotation["weight"], annotation["duration"]);
+
+    // `nodes`, alone and within `true`: one OSM node per geometry point.
+    for query in ["annotations=nodes", "annotations=true"] {
+        let answer = call(
+            state.clone(),
+            get(&format!(
+                "/route/v1/driving/{town}?overview=full&geometries=geojson&{query}"
+            )),
+        )
+        .await;
+        let json = answer.json();
+        assert_eq!(json["code"], "Ok", "{json}");
+        let route = &json["routes"][0];
+        let points = route["geometry"]["coordinates"].as_array().unwrap().len();
+        let nodes = route["legs"][0]["annotation"]["nodes"].as_array().unwrap();
+        assert_eq!(nodes.len(), points, "{query}");
+        assert!(nodes.iter().all(|n| n.as_i64().is_some_and(|id| id > 0)));
+    }
+    let answer = call(
+        state.clone(),
+        get(&format!("/route/v1/driving/{town}?annotations=datasources")),
+    )
+    .await;
+    assert_eq!(answer.json()["code"], "InvalidValue");
+    assert!(
+        answer.json()["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("datasources")),
+        "{}",
+        answer.json()
+    );
+}
+
+/// `/table` with `exclude`: the Gozo ferry kept off leaves Gozo unreachable (null), and
+/// the cells that need no ferry keep their values.
+#[tokio::test]
+async fn table_excludes_classes() {
+    let state = malta_state();
+    // Valletta, Sliema, Victoria (Gozo).
+    let points = osrm_coords(&[[14.5120, 35.8975], [14.5030, 35.9120], [14.2400, 36.0440]]);
+    let table = |query: &str| {
+        let state = state.clone();
+        let uri = format!("/table/v1/driving/{points}?{query}");
+        async move { call(state, get(&uri)).await.json() }
+    };
+    let free = table("sources=0&annotations=duration,distance").await;
+    assert_eq!(free["code"], "Ok", "{free}");
+    let kept_off = table("sources=0&annotations=duration,distance&exclude=ferry").await;
+    assert_eq!(kept_off["code"], "Ok", "{kept_off}");
+    assert!(free["durations"][0][2].as_f64().is_some(), "{free}");
+    assert!(kept_off["durations"][0][2].is_null(), "{kept_off}");
+    assert_eq!(free["durations"][0][1], kept_off["durations"][0][1]);
+    assert_eq!(free["distances"][0][1], kept_off["distances"][0][1]);
+    let bad = table("exclude=bridges").await;
+    assert_eq!(bad["code"], "InvalidValue", "{bad}");
+}
+
+/// `/table` with `exclude=motorway` on the nav town: the trip over the motorway takes the
+/// service road instead, longer, as `/route` with the same exclusion does.
+#[tokio::test]
+async fn table_exclude_matches_the_route() {
+    let (graph, _) =
+        build_from_xml(Path::new(NAV_TOWN), &BuildOptions::default()).expect("nav town builds");
+    let state = AppState::new(Arc::new(graph), Limits::default(), "nav").expect("state");
+    let points = osrm_coords(&[at(-200.0, -300.0), at(472.0, -420.0)]);
+    let get_json = |uri: String| {
+        let state = state.clone();
+        async move { call(state, get(&uri)).await.json() }
+    };
+    let mut cells = Vec::new();
+    for exclude in ["", "&exclude=motorway"] {
+        let table = get_json(format!(
+            "/table/v1/driving/{points}?sources=0&destinations=1&annotations=distance{exclude}"
+        ))
+        .await;
+        let route = get_json(format!(
+            "/route/v1/driving/{points}?objective=time{exclude}"
+        ))
+        .await;
+        assert_eq!(table["code"], "Ok", "{table}");
+        assert_eq!(route["code"], "Ok", "{route}");
+        let cell = table["distances"][0][0].as_f64().unwrap();
+        let driven = route["routes"][0]["distance"].as_f64().unwrap();
+        assert!(
+            (cell - driven).abs() < 1.0,
+            "{exclude}: table {cell} m, route {driven} m"
+        );
+        cells.push(cell);
+    }
+    assert!((cells[0] - cells[1]).abs() > 50.0, "{cells:?}");
 }
 
 #[tokio::test]
@@ -486,7 +640,7 @@ async fn table_takes_bearings_and_approaches() {
         (seconds(&answer).expect("on the street") - w).abs() < 1e-6,
         "{answer}"
     );
-    let answer = table("exclude=motorway").await;
+    let answer = table("exclude=bridges").await;
     assert_eq!(answer["code"], "InvalidValue", "{answer}");
     assert!(
         answer["message"]

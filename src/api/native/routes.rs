@@ -294,6 +294,11 @@ pub struct Leg {
     /// One per geometry segment, with `include.annotations`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub annotations: Option<Vec<SegmentAnnotation>>,
+    /// With `include.annotations`: the OSM node id of every geometry point of the leg
+    /// (one more than `annotations`; a snapped waypoint between nodes stands for the node
+    /// before it at the start and after it at the end).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub osm_node_ids: Option<Vec<i64>>,
     /// With `include.steps`: from the depart to the arrive, each with its maneuver.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steps: Option<Vec<Step>>,
@@ -815,6 +820,8 @@ fn to_route(
                         })
                         .collect()
                 }),
+                osm_node_ids: (include.annotations && !leg.osm_node_ids.is_empty())
+                    .then(|| leg.osm_node_ids.clone()),
                 steps: include.steps.then(|| {
                     steps
                         .next()

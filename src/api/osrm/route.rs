@@ -45,11 +45,13 @@ pub struct Annotations {
     pub speed: bool,
     /// Each segment's weight under the objective (time or distance only).
     pub weight: bool,
+    /// The OSM node id of every geometry point.
+    pub nodes: bool,
 }
 
 impl Annotations {
     fn any(self) -> bool {
-        self.distance || self.duration || self.speed || self.weight
+        self.distance || self.duration || self.speed || self.weight || self.nodes
     }
 }
 
@@ -77,8 +79,8 @@ pub struct RouteOptions {
     pub profile: ProfileParams,
 }
 
-/// `annotations=true|false|distance,duration,speed,weight`. OSRM's `nodes` (the graph
-/// keeps no OSM ids for shape points) and `datasources` are refused by name.
+/// `annotations=true|false|distance,duration,speed,weight,nodes`. OSRM's `datasources`
+/// is refused by name (the graph has one source of speeds, nothing to tell apart).
 fn parse_annotations(param: &QueryParam) -> Result<Annotations, ApiError> {
     match param.value.as_str() {
         "true" => {
@@ -87,6 +89,7 @@ fn parse_annotations(param: &QueryParam) -> Result<Annotations, ApiError> {
                 duration: true,
                 speed: true,
                 weight: false,
+                nodes: true,
             });
         }
         "false" => return Ok(Annotations::default()),
@@ -99,14 +102,17 @@ fn parse_annotations(param: &QueryParam) -> Result<Annotations, ApiError> {
             "duration" => annotations.duration = true,
             "speed" => annotations.speed = true,
             "weight" => annotations.weight = true,
-            "nodes" | "datasources" => {
-                return Err(invalid_value(format!(
-                    "annotations: `{item}` is not supported; use distance, duration, speed, weight"
-                )));
+            "nodes" => annotations.nodes = true,
+            "datasources" => {
+                return Err(invalid_value(
+                    "annotations: `datasources` is not supported; use distance, duration, \
+                     speed, weight, nodes",
+                ));
             }
             _ => {
                 return Err(invalid_value(format!(
-                    "annotations: `{item}` is not an annotation; use distance, duration, speed, weight"
+                    "annotations: `{item}` is not an annotation; use distance, duration, \
+                     speed, weight, nodes"
                 )));
             }
         }
@@ -495,6 +501,7 @@ fn leg(
             duration: pick(annotations.duration, |a| round1(a.duration_s)),
             speed: pick(annotations.speed, |a| round1(a.speed_mps)),
             weight: pick(annotations.weight, segment_weight),
+            nodes: annotations.nodes.then(|| leg.osm_node_ids.clone()),
         }),
     }
 }
@@ -605,7 +612,7 @@ pub fn to_osrm_route(
         ("geometries" = Option<String>, Query, description = "`polyline` (default), `polyline6` or `geojson`"),
         ("steps" = Option<bool>, Query, description = "`true` for turn-by-turn steps in every leg (default `false`)"),
         ("language" = Option<String>, Query, description = "Step names from `name:<language>` where tagged, e.g. `en`"),
-        ("annotations" = Option<String>, Query, description = "`true`, `false`, or a list of `distance`, `duration`, `speed`, `weight` (weight with objective time or distance)"),
+        ("annotations" = Option<String>, Query, description = "`true`, `false`, or a list of `distance`, `duration`, `speed`, `weight` (weight with objective time or distance), `nodes`"),
         ("radiuses" = Option<String>, Query, description = "Snapping radius per coordinate (`unlimited` or metres); the largest applies to all"),
         ("exclude" = Option<String>, Query, description = "Road classes to keep off: any of `toll`, `motorway`, `ferry`, comma-separated"),
         ("bearings" = Option<String>, Query, description = "Per coordinate `value,range` in degrees (or empty): snap only to a road whose direction of travel is within range"),
@@ -669,6 +676,12 @@ async fn route(
     request.snapping = options.snapping.clone();
     request.continue_straight = options.continue_straight;
     request.snap_to_any = options.snap_to_any;
+    if options.annotations.nodes && state.engine.graph().shape_osm_id.is_empty() {
+        return Err(invalid_value(
+            "annotations: `nodes` needs a graph with OSM node ids: rebuild it with `ecoroute \
+             build`",
+        ));
+    }
     request.include = routing::Include {
         geometry: options.overview != Overview::False,
         annotations: options.annotations.any(),
@@ -760,7 +773,7 @@ mod tests {
         assert_eq!(code("geometries=wkt"), ErrorCode::InvalidQuery);
         assert_eq!(code("steps=yes"), ErrorCode::InvalidQuery);
         assert_eq!(code("language=e%20n"), ErrorCode::InvalidQuery);
-        assert_eq!(code("annotations=nodes"), ErrorCode::InvalidValue);
+        assert_eq!(code("annotations=datasources"), ErrorCode::InvalidValue);
         assert_eq!(code("frobnicate=1"), ErrorCode::InvalidQuery);
         assert_eq!(code("radiuses=5"), ErrorCode::InvalidOptions);
         assert_eq!(code("objective=cheapest"), ErrorCode::InvalidQuery);

@@ -41,6 +41,11 @@ pub struct OsrmAnnotation {
     /// The route's `weight_name` per segment (duration or distance).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weight: Option<Vec<f64>>,
+    /// The OSM node id of every geometry point of the leg (one more than the segments);
+    /// a snapped waypoint between nodes stands for the node before it at the start and
+    /// the node after it at the end, as osrm-routed reports them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nodes: Option<Vec<i64>>,
 }
 
 /// A lane at an intersection (from `turn:lanes`), left to right.

@@ -5,10 +5,11 @@ use axum::extract::rejection::PathRejection;
 use axum::extract::{Path, RawQuery, State};
 
 use super::params::{
-    QueryParam, invalid_query, invalid_value, parse_bool, parse_indices, parse_radiuses,
-    split_query,
+    QueryParam, invalid_query, parse_bool, parse_indices, parse_radiuses, split_query,
 };
-use super::route::{osrm_waypoint, parse_approaches, parse_bearings, parse_snapping};
+use super::route::{
+    osrm_waypoint, parse_approaches, parse_bearings, parse_exclude, parse_snapping,
+};
 use super::shapes::{OsrmTableResponse, round1};
 use super::{ProfileParams, coordinates_from_path, snap_radius_from};
 use crate::api::error::{ApiError, ErrorBody};
@@ -35,6 +36,8 @@ pub struct TableOptions {
     pub bearings: Option<Vec<Option<routing::Bearing>>>,
     pub approaches: Option<Vec<routing::Approach>>,
     pub snap_to_any: bool,
+    /// `exclude=toll,motorway,ferry`, as on `/route`.
+    pub exclude: routing::Exclude,
     pub skip_waypoints: bool,
     pub profile: ProfileParams,
 }
@@ -72,6 +75,7 @@ pub fn parse_table_options(
         bearings: None,
         approaches: None,
         snap_to_any: false,
+        exclude: routing::Exclude::default(),
         skip_waypoints: false,
         profile: ProfileParams::default(),
     };
@@ -84,12 +88,7 @@ pub fn parse_table_options(
             "bearings" => options.bearings = Some(parse_bearings(&param, coordinates)?),
             "approaches" => options.approaches = Some(parse_approaches(&param, coordinates)?),
             "snapping" => options.snap_to_any = parse_snapping(&param)?,
-            "exclude" => {
-                return Err(invalid_value(
-                    "exclude is not supported on /table: its matrices are computed on the \
-                     unrestricted metrics (use /route with exclude)",
-                ));
-            }
+            "exclude" => options.exclude = parse_exclude(&param)?,
             "skip_waypoints" => options.skip_waypoints = parse_bool(&param)?,
             "generate_hints" => {
                 parse_bool(&param)?;
@@ -106,7 +105,7 @@ pub fn parse_table_options(
 }
 
 /// Each coordinate's bearing and approach, for the sources and destinations picked.
-fn table_snapping(options: &TableOptions, coordinates: usize) -> routing::MatrixSnapping {
+fn table_snapping(options: &TableOptions, coordinates: usize) -> routing::MatrixOptions {
     let per_coordinate: Vec<routing::WaypointSnapping> = (0..coordinates)
         .map(|i| routing::WaypointSnapping {
             bearing: options
@@ -124,10 +123,11 @@ fn table_snapping(options: &TableOptions, coordinates: usize) -> routing::Matrix
         Some(indices) => indices.iter().map(|&i| per_coordinate[i]).collect(),
         None => per_coordinate.clone(),
     };
-    routing::MatrixSnapping {
+    routing::MatrixOptions {
         sources: pick(&options.sources),
         destinations: pick(&options.destinations),
         snap_to_any: options.snap_to_any,
+        exclude: options.exclude,
     }
 }
 
@@ -143,6 +143,7 @@ fn table_snapping(options: &TableOptions, coordinates: usize) -> routing::Matrix
         ("bearings" = Option<String>, Query, description = "Per coordinate `value,range` or empty: snap only to a road direction heading within range of value"),
         ("approaches" = Option<String>, Query, description = "Per coordinate `curb` or `unrestricted` (empty)"),
         ("snapping" = Option<String>, Query, description = "`any` also snaps to ferries; `default` does not"),
+        ("exclude" = Option<String>, Query, description = "Road classes to keep off: any of `toll`, `motorway`, `ferry`, comma-separated; no point snaps to them and no path uses them"),
         ("vehicle" = Option<String>, Query, description = "Vehicle preset or stored id (default `volt-2013`)"),
         ("driver" = Option<String>, Query, description = "Driver preset or stored id (default `typical`)"),
     ),
@@ -193,7 +194,7 @@ async fn table(
     };
     let engine = state.engine.clone();
     let matrix = state
-        .run_blocking(permit, move || engine.matrix_snapped(&request, &snapping))
+        .run_blocking(permit, move || engine.matrix_with(&request, &snapping))
         .await?
         .map_err(ApiError::from)?;
     let round = |m: Vec<Vec<Option<f64>>>| {

@@ -9,10 +9,11 @@
 //! flags        u32      bit 0: has elevation
 //! source       32 bytes sha256 of the OSM extract the graph was built from
 //! options_len  u32      then options_len bytes of build options as JSON
-//! counts      13 × u64  nodes, edges, shape points, curves, restrictions, then the
+//! counts      16 × u64  nodes, edges, shape points, curves, restrictions, then the
 //!                       lengths of edge_label, labels, label_lang_start, label_langs,
-//!                       exits, string_start, string_bytes (names, see `names`), and
-//!                       the number of charging stations (see `stations`)
+//!                       exits, string_start, string_bytes (names, see `names`), the
+//!                       number of charging stations (see `stations`), the lengths of
+//!                       dropped_road_start, dropped_road_lonlat and shape_osm_id
 //! header_crc   u32      CRC-32 (IEEE) of every byte before it
 //! sections     u32      number of sections, then per section:
 //!                         id u32, byte length u64, the bytes (one flat array)
@@ -37,7 +38,9 @@ pub const MAGIC: &[u8; 8] = b"ECOGRAPH";
 /// 4: adds charging stations (section `ChargingStations`).
 /// 5: adds the roads the build dropped as disconnected (sections `DroppedRoadStart`,
 /// `DroppedRoadLonLat`), so a point on one can be told so.
-pub const FORMAT_VERSION: u32 = 5;
+/// 6: adds the OSM node id of every shape point (section `ShapeOsmId`), for OSRM's
+/// `annotations=nodes`.
+pub const FORMAT_VERSION: u32 = 6;
 const FLAG_ELEVATION: u32 = 1;
 
 #[derive(Debug, thiserror::Error)]
@@ -144,9 +147,10 @@ enum Section {
     ChargingStations,
     DroppedRoadStart,
     DroppedRoadLonLat,
+    ShapeOsmId,
 }
 
-const SECTIONS: [Section; 32] = [
+const SECTIONS: [Section; 33] = [
     Section::NodeLonLat,
     Section::NodeOsmId,
     Section::FirstOut,
@@ -179,9 +183,10 @@ const SECTIONS: [Section; 32] = [
     Section::ChargingStations,
     Section::DroppedRoadStart,
     Section::DroppedRoadLonLat,
+    Section::ShapeOsmId,
 ];
 
-const COUNTS: usize = 15;
+const COUNTS: usize = 16;
 /// id, name, operator, sockets (u32 each), lon/lat, road lon/lat (f64 each), edge u32,
 /// offset f32, power f32, capacity u32.
 const STATION_BYTES: usize = 64;
@@ -252,6 +257,7 @@ impl RoadGraph {
             self.charging_stations.len(),
             self.dropped_road_start.len(),
             self.dropped_road_lonlat.len(),
+            self.shape_osm_id.len(),
         ] {
             out.extend_from_slice(&(count as u64).to_le_bytes());
         }
@@ -339,6 +345,7 @@ impl RoadGraph {
             Section::StringBytes => out.extend_from_slice(&self.string_bytes),
             Section::DroppedRoadStart => put_u32s(out, &self.dropped_road_start),
             Section::DroppedRoadLonLat => put_lonlats(out, &self.dropped_road_lonlat),
+            Section::ShapeOsmId => put_i64s(out, &self.shape_osm_id),
             Section::ChargingStations => {
                 out.reserve(self.charging_stations.len() * STATION_BYTES);
                 for s in &self.charging_stations {
@@ -490,6 +497,13 @@ impl RoadGraph {
                 _ => return Err(format!("edge_rank is not a permutation (rank {r})")),
             }
         }
+        if !self.shape_osm_id.is_empty() {
+            same(
+                "shape_osm_id",
+                self.shape_osm_id.len(),
+                self.shape_lonlat.len(),
+            )?;
+        }
         if !self.shape_elevation_m.is_empty() {
             same(
                 "shape_elevation_m",
@@ -638,6 +652,7 @@ impl Header {
             stations,
             dropped_starts,
             dropped_points,
+            shape_ids,
         ] = self.counts;
         match section {
             Section::NodeLonLat => (16, nodes),
@@ -675,6 +690,7 @@ impl Header {
             Section::ChargingStations => (STATION_BYTES, stations),
             Section::DroppedRoadStart => (4, dropped_starts),
             Section::DroppedRoadLonLat => (16, dropped_points),
+            Section::ShapeOsmId => (8, shape_ids),
         }
     }
 
@@ -721,6 +737,7 @@ fn parse_header(r: &mut ByteReader<'_>) -> Result<Header, GraphFileError> {
         "charging station count",
         "dropped road offset count",
         "dropped road point count",
+        "shape node id count",
     ]) {
         *c = usize::try_from(r.u64(what)?).map_err(|_| r.corrupt(format!("{what} too large")))?;
     }
@@ -910,6 +927,7 @@ fn parse_sections(
             Section::StringBytes => g.string_bytes = data.to_vec(),
             Section::DroppedRoadStart => g.dropped_road_start = u32s(),
             Section::DroppedRoadLonLat => g.dropped_road_lonlat = lonlats(),
+            Section::ShapeOsmId => g.shape_osm_id = i64s(),
             Section::ChargingStations => {
                 g.charging_stations = data
                     .chunks_exact(STATION_BYTES)
@@ -984,6 +1002,7 @@ mod tests {
             edge_shape_start: vec![0, 2, 4],
             shape_lonlat: vec![[14.0, 35.0], [14.001, 35.0], [14.001, 35.0], [14.0, 35.0]],
             shape_elevation_m: vec![],
+            shape_osm_id: vec![1, 2, 2, 1],
             edge_curve_start: vec![0, 1, 1],
             curves: vec![EdgeCurve {
                 offset_m: 40.0,

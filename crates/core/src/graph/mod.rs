@@ -68,6 +68,9 @@ pub struct RoadGraph {
     pub shape_lonlat: Vec<[f64; 2]>,
     /// Height of each shape point in metres, or empty when built without elevation.
     pub shape_elevation_m: Vec<f32>,
+    /// OSM node id of each shape point (every shape point is an OSM node), or empty on a
+    /// graph assembled in memory without them.
+    pub shape_osm_id: Vec<i64>,
 
     /// Curves of edge `e`: `curves[edge_curve_start[e]..edge_curve_start[e + 1]]`, by offset.
     pub edge_curve_start: Vec<u32>,
@@ -175,6 +178,16 @@ impl RoadGraph {
             &self.shape_elevation_m
                 [self.edge_shape_start[e] as usize..self.edge_shape_start[e + 1] as usize],
         )
+    }
+
+    /// OSM node ids along the edge's shape, or `None` when the graph has none.
+    pub fn edge_shape_osm_ids(&self, edge: u32) -> Option<&[i64]> {
+        if self.shape_osm_id.is_empty() {
+            return None;
+        }
+        let e = edge as usize;
+        self.shape_osm_id
+            .get(self.edge_shape_start[e] as usize..self.edge_shape_start[e + 1] as usize)
     }
 
     pub fn edge_curves(&self, edge: u32) -> &[EdgeCurve] {

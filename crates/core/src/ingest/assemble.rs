@@ -93,8 +93,11 @@ pub(super) fn assemble(
         let start = g.shape_lonlat.len();
         g.shape_lonlat
             .extend(verts.iter().map(|&v| data.node_lonlat[v as usize]));
+        g.shape_osm_id
+            .extend(verts.iter().map(|&v| data.node_ids[v as usize]));
         if d.reversed {
             g.shape_lonlat[start..].reverse();
+            g.shape_osm_id[start..].reverse();
         }
         g.edge_shape_start.push(g.shape_lonlat.len() as u32);
         let length_m = seg_length_m[d.seg as usize].max(MIN_EDGE_LENGTH_M);

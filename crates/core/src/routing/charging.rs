@@ -490,7 +490,8 @@ impl RouteEngine {
         }
         station_of_node.push(None);
         let sets: Vec<Vec<Endpoint>> = nodes.iter().map(|n| n.endpoints.clone()).collect();
-        let table = self.fastest_table(&req.vehicle, &req.driver, &sets, sets.clone())?;
+        let table =
+            self.fastest_table(&req.vehicle, &req.driver, req.exclude, &sets, sets.clone())?;
         let power: Vec<f64> = station_of_node
             .iter()
             .map(|s| s.map_or(0.0, |i| g.charging_stations[i].planning_power_kw()))

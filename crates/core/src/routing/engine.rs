@@ -16,7 +16,7 @@ use super::cache::ByteLru;
 use super::cch::query::{CchSpace, SpacePool};
 use super::cch::table::{self, Buckets, PayloadSource, TableMetric};
 use super::cch::{Cch, Metric, alternatives, query};
-use super::costing::{self, CostingFactory, DISTANCE_METRIC, KeyedCosting, TIME_METRIC};
+use super::costing::{self, CostingFactory, DISTANCE_METRIC, Excluding, KeyedCosting, TIME_METRIC};
 use super::error::RoutingError;
 use super::reach::ReachSpace;
 use super::score::{DriveMemo, ScoreContext, score_route_with};
@@ -24,9 +24,9 @@ use super::search::{self, AlternativeCriteria, EdgePath, Endpoint, SearchSpace, 
 use super::steps;
 use super::types::{
     Approach, CandidateKind, Exclude, MAX_ALTERNATIVES, MAX_MATRIX_CELLS, MAX_PROFILE_INTERVAL_S,
-    MAX_VIAS, MIN_PROFILE_INTERVAL_S, MatrixRequest, MatrixResponse, MatrixSnapping,
-    NearestRequest, Objective, RouteRequest, RouteResponse, Savings, ScoredRoute, SignalPolicy,
-    SnappedWaypoint, WaypointSnapping,
+    MAX_VIAS, MIN_PROFILE_INTERVAL_S, MatrixOptions, MatrixRequest, MatrixResponse, NearestRequest,
+    Objective, RouteRequest, RouteResponse, Savings, ScoredRoute, SignalPolicy, SnappedWaypoint,
+    WaypointSnapping,
 };
 use super::weights::{
     DistanceWeighting, EnergyProfile, ProfileCost, ProfileWeighting, TimeWeighting, TurnTable,
@@ -709,11 +709,11 @@ impl RouteEngine {
 
     /// The buckets of `targets` for a matrix of profile `profile_id`, reused while the
     /// same destinations come back (a fleet job's rows).
-    fn destination_buckets(
+    fn destination_buckets<W: Weighting>(
         &self,
         profile_id: &str,
         table: &TableMetric,
-        time_w: &TimeWeighting<'_>,
+        time_w: &W,
         payload: &MatrixPayload<'_>,
         targets: Vec<Vec<Endpoint>>,
     ) -> Arc<Buckets> {
@@ -997,19 +997,24 @@ impl RouteEngine {
     }
 
     /// `(time, distance, energy)` from every source set to every target set along the
-    /// time-fastest path: the matrix's bucket table (energy: the profile's edge energies
-    /// with the height potential added back, signals at the expected policy).
+    /// time-fastest path that keeps off `exclude`: the matrix's bucket table (energy: the
+    /// profile's edge energies with the height potential added back, signals at the
+    /// expected policy).
     pub(super) fn fastest_table(
         &self,
         vehicle: &Vehicle,
         driver: &Driver,
+        exclude: Exclude,
         source_sets: &[Vec<Endpoint>],
         targets: Vec<Vec<Endpoint>>,
     ) -> Result<TableRows, RoutingError> {
-        let profile_id = profile_key(vehicle, driver)?;
+        let mut profile_id = profile_key(vehicle, driver)?;
+        if !exclude.is_empty() {
+            profile_id = format!("{profile_id} exclude={}", exclude.key());
+        }
         let profile = self.profile(vehicle, driver)?;
         let g = &*self.graph;
-        let time_w = self.time_weighting();
+        let time_w = Excluding::new(g, exclude, self.time_weighting());
         let payload = MatrixPayload {
             graph: g,
             energy: ProfileWeighting {
@@ -1055,15 +1060,15 @@ impl RouteEngine {
     /// Time, distance and energy from every source to every destination along the
     /// time-fastest path (see [`MatrixResponse`]).
     pub fn matrix(&self, req: &MatrixRequest) -> Result<MatrixResponse, RoutingError> {
-        self.matrix_snapped(req, &MatrixSnapping::default())
+        self.matrix_with(req, &MatrixOptions::default())
     }
 
     /// [`RouteEngine::matrix`] with each point snapped by its bearing and approach (and to
     /// ferries with `snap_to_any`), as route waypoints are.
-    pub fn matrix_snapped(
+    pub fn matrix_with(
         &self,
         req: &MatrixRequest,
-        snapping: &MatrixSnapping,
+        snapping: &MatrixOptions,
     ) -> Result<MatrixResponse, RoutingError> {
         self.check_matrix(req, req.destinations.len())?;
         for (what, given, points) in [
@@ -1084,7 +1089,7 @@ impl RouteEngine {
         let filters = |given: &[WaypointSnapping], n: usize| -> Vec<SnapFilter> {
             (0..n)
                 .map(|i| SnapFilter {
-                    exclude: Exclude::default(),
+                    exclude: snapping.exclude,
                     any: snapping.snap_to_any,
                     waypoint: given.get(i).copied().unwrap_or_default(),
                 })
@@ -1102,7 +1107,7 @@ impl RouteEngine {
             req.sources.len(),
             &filters(&snapping.destinations, req.destinations.len()),
         )?;
-        self.matrix_between(req, &sources, &destinations)
+        self.matrix_between(req, snapping.exclude, &sources, &destinations)
     }
 
     /// Snaps `points` once for many matrices to them ([`RouteEngine::matrix_to`]); errors
@@ -1127,7 +1132,7 @@ impl RouteEngine {
     ) -> Result<MatrixResponse, RoutingError> {
         self.check_matrix(req, destinations.0.len())?;
         let sources = self.snap_all(&req.sources, req.snap_radius_m, 0)?;
-        self.matrix_between(req, &sources, &destinations.0)
+        self.matrix_between(req, Exclude::default(), &sources, &destinations.0)
     }
 
     fn check_matrix(&self, req: &MatrixRequest, destinations: usize) -> Result<(), RoutingError> {
@@ -1160,13 +1165,20 @@ impl RouteEngine {
     fn matrix_between(
         &self,
         req: &MatrixRequest,
+        exclude: Exclude,
         sources: &[Snapped],
         destinations: &[Snapped],
     ) -> Result<MatrixResponse, RoutingError> {
         let source_sets: Vec<Vec<Endpoint>> = sources.iter().map(|s| s.endpoints.clone()).collect();
         let targets: Vec<Vec<Endpoint>> =
             destinations.iter().map(|d| d.endpoints.clone()).collect();
-        let rows = self.fastest_table(&req.vehicle, &req.driver, &source_sets, targets.clone())?;
+        let rows = self.fastest_table(
+            &req.vehicle,
+            &req.driver,
+            exclude,
+            &source_sets,
+            targets.clone(),
+        )?;
         let pick = |k: usize| -> Vec<Vec<Option<f64>>> {
             rows.iter()
                 .map(|row| {
@@ -1194,6 +1206,7 @@ impl RouteEngine {
                             self.reachable_targets(
                                 &req.vehicle,
                                 &req.driver,
+                                exclude,
                                 (soc, 0.0),
                                 s,
                                 &targets,

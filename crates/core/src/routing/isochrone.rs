@@ -22,10 +22,10 @@ use crate::synth::Driver;
 
 use super::engine::RouteEngine;
 use super::error::RoutingError;
-use super::reach::{Reach, ReachLimits, ReachMetric, ReachedEdge, reach};
+use super::reach::{Reach, ReachLimits, ReachMetric, ReachedEdge, reach, reach_excluding};
 use super::score::cut_shape;
 use super::search::Endpoint;
-use super::types::{SignalPolicy, SnappedWaypoint};
+use super::types::{Exclude, SignalPolicy, SnappedWaypoint};
 use super::weights::{ProfileCost, ProfileWeighting};
 
 /// The most budgets of one request (energy and time together).
@@ -362,6 +362,7 @@ impl RouteEngine {
         &self,
         vehicle: &Vehicle,
         driver: &Driver,
+        exclude: Exclude,
         (departure_soc, min_soc): (f64, f64),
         sources: &[Endpoint],
         targets: &[Vec<Endpoint>],
@@ -382,8 +383,9 @@ impl RouteEngine {
             budget_wh: f64::INFINITY,
             budget_s: f64::INFINITY,
         };
-        let found =
-            self.with_reach_space(|space| reach(&w, space, sources, limits, ReachMetric::Energy));
+        let found = self.with_reach_space(|space| {
+            reach_excluding(&w, exclude, space, sources, limits, ReachMetric::Energy)
+        });
         Ok(targets_reached(
             &found,
             sources,

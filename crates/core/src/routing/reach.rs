@@ -42,6 +42,7 @@ use std::collections::BinaryHeap;
 use crate::graph::{NO_EDGE, RoadGraph};
 
 use super::search::Endpoint;
+use super::types::Exclude;
 use super::weights::{ProfileWeighting, edge_rise_m};
 
 /// What the search orders labels by.
@@ -171,6 +172,8 @@ fn edge_step(w: &ProfileWeighting<'_>, e: u32, fraction: f64) -> (f64, f64, f64)
 
 struct Search<'a, 'b> {
     w: &'a ProfileWeighting<'b>,
+    /// Classes no path may enter.
+    exclude: Exclude,
     limits: ReachLimits,
     metric: ReachMetric,
     space: &'a mut ReachSpace,
@@ -182,6 +185,9 @@ impl Search<'_, '_> {
     fn offer(&mut self, e: u32, parent: u32, at: (f64, f64, f64), fraction: f64) {
         let (key, entry_wh, entry_s) = at;
         if entry_wh > self.limits.max_spent_wh() || entry_s > self.limits.budget_s {
+            return;
+        }
+        if !self.exclude.is_empty() && self.exclude.excludes(self.w.graph, e) {
             return;
         }
         let (real_wh, s, reduced_wh) = edge_step(self.w, e, fraction);
@@ -293,11 +299,31 @@ pub fn reach(
     limits: ReachLimits,
     metric: ReachMetric,
 ) -> Reach {
+    reach_excluding(
+        weighting,
+        Exclude::default(),
+        space,
+        sources,
+        limits,
+        metric,
+    )
+}
+
+/// [`reach`] on paths that keep off the classes of `exclude`.
+pub fn reach_excluding(
+    weighting: &ProfileWeighting<'_>,
+    exclude: Exclude,
+    space: &mut ReachSpace,
+    sources: &[Endpoint],
+    limits: ReachLimits,
+    metric: ReachMetric,
+) -> Reach {
     if space.label.len() != weighting.graph.num_edges() {
         *space = ReachSpace::new(weighting.graph.num_edges());
     }
     Search {
         w: weighting,
+        exclude,
         limits,
         metric,
         space,

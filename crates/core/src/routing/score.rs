@@ -96,6 +96,8 @@ struct Drive {
     controls: Vec<StopEvent>,
     /// Geometry points with their distance from the drive's start.
     points: Vec<([f64; 2], f64)>,
+    /// The OSM node id each of `points` stands for (empty when the graph has none).
+    point_osm_ids: Vec<i64>,
     /// `(index of the edge among the route's edges, distance from the drive's start at
     /// the end of its driven part)`, for the per-step figures of [`EdgeMark`].
     edge_ends: Vec<(usize, f64)>,
@@ -124,11 +126,19 @@ impl Drive {
         });
     }
 
-    fn push_point(&mut self, p: [f64; 2], s_m: f64) {
+    fn push_point(&mut self, p: [f64; 2], s_m: f64, osm_id: Option<i64>) {
         if self.points.last().is_some_and(|&(q, _)| q == p) {
             return;
         }
         self.points.push((p, s_m));
+        if let Some(id) = osm_id {
+            self.point_osm_ids.push(id);
+        }
+    }
+
+    /// The OSM node id of point `i`, when the graph has them.
+    fn point_osm_id(&self, i: usize) -> Option<i64> {
+        self.point_osm_ids.get(i).copied()
     }
 
     /// The synthesis road: `stop_signals` chooses the signals' outcome, `corners` whether
@@ -218,6 +228,8 @@ struct Crossing {
     duration_s: f64,
     from: [f64; 2],
     to: [f64; 2],
+    from_osm_id: Option<i64>,
+    to_osm_id: Option<i64>,
 }
 
 /// The route's geometry and each leg's per-segment annotations, built together so that a
@@ -226,29 +238,46 @@ struct Crossing {
 #[derive(Debug, Default)]
 struct Trace {
     points: Vec<[f64; 2]>,
+    /// The OSM node id each point stands for, where known.
+    osm_ids: Vec<Option<i64>>,
+    /// Per leg, the id its first point stands for when it differs from the previous
+    /// leg's last: a via between nodes is the node after it for the leg arriving and the
+    /// node before it for the leg leaving.
+    leg_start_ids: Vec<Option<i64>>,
     legs: Vec<Vec<SegmentAnnotation>>,
 }
 
 impl Trace {
     fn start_leg(&mut self) {
         self.legs.push(Vec::new());
+        self.leg_start_ids.push(None);
     }
 
     /// Extends the line to `p`, the segment taking `duration_s` (and `distance_m`, or the
     /// straight distance). A repeated point adds its time to the previous segment, so no
     /// time is lost and no zero-length segment is made.
-    fn push(&mut self, p: [f64; 2], duration_s: f64, distance_m: Option<f64>) {
+    fn push(&mut self, p: [f64; 2], duration_s: f64, distance_m: Option<f64>, osm_id: Option<i64>) {
         let Some(&last) = self.points.last() else {
             self.points.push(p);
+            self.osm_ids.push(osm_id);
             return;
         };
         let Some(leg) = self.legs.last_mut() else {
             return;
         };
-        if last == p {
+        if same_point(last, p) {
             if let Some(a) = leg.last_mut() {
                 a.duration_s += duration_s;
                 a.speed_mps = speed_of(a.distance_m, a.duration_s);
+            }
+            // The snapped origin is pushed before the cut edge names its node.
+            if let Some(known @ None) = self.osm_ids.last_mut() {
+                *known = osm_id;
+            }
+            if leg.is_empty()
+                && let Some(start @ None) = self.leg_start_ids.last_mut()
+            {
+                *start = osm_id;
             }
             return;
         }
@@ -259,7 +288,62 @@ impl Trace {
             speed_mps: speed_of(distance_m, duration_s),
         });
         self.points.push(p);
+        self.osm_ids.push(osm_id);
     }
+
+    /// Ends the line exactly at `p` (the snapped destination), which the last cut edge
+    /// may have reached up to rounding.
+    fn end_at(&mut self, p: [f64; 2]) {
+        match self.points.last_mut() {
+            Some(last) if same_point(*last, p) => *last = p,
+            _ => self.push(p, 0.0, None, None),
+        }
+    }
+
+    /// Each leg's OSM node ids, one per point of the leg (its segments plus one; legs
+    /// share their joining point), or empty legs when some point has none (a graph
+    /// without shape ids). A waypoint off the road's vertices takes its neighbour's id.
+    fn leg_osm_ids(&self) -> Vec<Vec<i64>> {
+        let mut ids = self.osm_ids.clone();
+        for i in 1..ids.len() {
+            if ids[i].is_none() {
+                ids[i] = ids[i - 1];
+            }
+        }
+        for i in (0..ids.len().saturating_sub(1)).rev() {
+            if ids[i].is_none() {
+                ids[i] = ids[i + 1];
+            }
+        }
+        let Some(ids) = ids.into_iter().collect::<Option<Vec<i64>>>() else {
+            return vec![Vec::new(); self.legs.len()];
+        };
+        let mut start = 0usize;
+        self.legs
+            .iter()
+            .zip(&self.leg_start_ids)
+            .map(|(leg, own_start)| {
+                let end = (start + leg.len()).min(ids.len().saturating_sub(1));
+                let mut out = ids
+                    .get(start..=end)
+                    .map(<[i64]>::to_vec)
+                    .unwrap_or_default();
+                if let (Some(first), Some(id)) = (out.first_mut(), own_start) {
+                    *first = *id;
+                }
+                start = end;
+                out
+            })
+            .collect()
+    }
+}
+
+/// Points closer than about a millimetre are one: a waypoint snapped onto a node and
+/// the cut ends next to it differ only by rounding, and a segment between them would be
+/// noise in the line and its annotations.
+fn same_point(a: [f64; 2], b: [f64; 2]) -> bool {
+    const SAME_DEG: f64 = 1e-8;
+    (a[0] - b[0]).abs() < SAME_DEG && (a[1] - b[1]).abs() < SAME_DEG
 }
 
 fn speed_of(distance_m: f64, duration_s: f64) -> f64 {
@@ -278,6 +362,17 @@ enum Section {
 
 /// The part of `shape` between `from_m` and `to_m` along it.
 pub fn cut_shape(shape: &[[f64; 2]], from_m: f64, to_m: f64) -> Vec<[f64; 2]> {
+    cut_shape_at_vertices(shape, from_m, to_m)
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect()
+}
+
+/// [`cut_shape`] with, for each point, the index of the shape vertex it stands for: its
+/// own, or for a cut end between vertices the vertex before the start and the vertex after
+/// the end (OSRM's rule for `annotations=nodes` at a snapped waypoint).
+fn cut_shape_at_vertices(shape: &[[f64; 2]], from_m: f64, to_m: f64) -> Vec<([f64; 2], usize)> {
+    const AT_VERTEX_M: f64 = 0.01;
     let mut out = Vec::new();
     if shape.is_empty() {
         return out;
@@ -295,22 +390,25 @@ pub fn cut_shape(shape: &[[f64; 2]], from_m: f64, to_m: f64) -> Vec<[f64; 2]> {
     let lerp =
         |a: [f64; 2], b: [f64; 2], t: f64| [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
     if from_m <= 0.0 {
-        out.push(shape[0]);
+        out.push((shape[0], 0));
     }
-    for w in shape.windows(2) {
+    for (i, w) in shape.windows(2).enumerate() {
         let seg = haversine_m(w[0], w[1]);
         let (a, b) = (walked, walked + seg);
         if seg > 0.0 {
+            // A cut end within a centimetre of a vertex stands for that vertex.
             if from_m > a && from_m < b {
-                out.push(lerp(w[0], w[1], (from_m - a) / seg));
+                let vertex = if b - from_m < AT_VERTEX_M { i + 1 } else { i };
+                out.push((lerp(w[0], w[1], (from_m - a) / seg), vertex));
             }
             if to_m > a && to_m < b {
-                out.push(lerp(w[0], w[1], (to_m - a) / seg));
+                let vertex = if to_m - a < AT_VERTEX_M { i } else { i + 1 };
+                out.push((lerp(w[0], w[1], (to_m - a) / seg), vertex));
                 return out;
             }
         }
         if b >= from_m && b <= to_m {
-            out.push(w[1]);
+            out.push((w[1], i + 1));
         }
         walked = b;
     }
@@ -340,7 +438,10 @@ fn lay_out(graph: &RoadGraph, legs: &[EdgePath]) -> (Vec<Vec<Section>>, Vec<f64>
             let len = (to_m - from_m).max(0.0);
             let shape = graph.edge_shape(e);
             if graph.has_flag(e, edge_flags::FERRY) {
-                let cut = cut_shape(shape, from_m, to_m);
+                let cut = cut_shape_at_vertices(shape, from_m, to_m);
+                let ids = graph.edge_shape_osm_ids(e);
+                let id_of = |vertex: usize| ids.and_then(|ids| ids.get(vertex).copied());
+                let (first, last) = (cut.first().copied(), cut.last().copied());
                 if drive.length_m() > 0.0 {
                     sections.push(Section::Drive(std::mem::take(&mut drive)));
                 }
@@ -350,8 +451,10 @@ fn lay_out(graph: &RoadGraph, legs: &[EdgePath]) -> (Vec<Vec<Section>>, Vec<f64>
                     start_m: route_m,
                     length_m: len,
                     duration_s: f64::from(graph.edge_duration_s[e as usize]) * frac,
-                    from: cut.first().copied().unwrap_or(shape[0]),
-                    to: cut.last().copied().unwrap_or(shape[shape.len() - 1]),
+                    from: first.map_or(shape[0], |(p, _)| p),
+                    to: last.map_or(shape[shape.len() - 1], |(p, _)| p),
+                    from_osm_id: id_of(first.map_or(0, |(_, v)| v)),
+                    to_osm_id: id_of(last.map_or(shape.len() - 1, |(_, v)| v)),
                 }));
                 route_m += len;
                 drive = Drive {
@@ -448,13 +551,15 @@ fn lay_out(graph: &RoadGraph, legs: &[EdgePath]) -> (Vec<Vec<Section>>, Vec<f64>
                     arc_m: f64::from(c.arc_length_m),
                 });
             }
-            for p in cut_shape(shape, from_m, to_m) {
+            let ids = graph.edge_shape_osm_ids(e);
+            for (p, vertex) in cut_shape_at_vertices(shape, from_m, to_m) {
                 // Distance of the point along the drive: measured as we go.
                 let s = match drive.points.last() {
                     Some(&(q, sq)) => sq + haversine_m(q, p),
                     None => 0.0,
                 };
-                drive.push_point(p, s.min(drive.length_m()));
+                let id = ids.and_then(|ids| ids.get(vertex).copied());
+                drive.push_point(p, s.min(drive.length_m()), id);
             }
             let control = graph.edge_end_control[e as usize];
             if i < last && to >= 1.0 && control != StopControl::None {
@@ -886,7 +991,7 @@ pub fn score_route_with(
     // The line starts at the snapped origin, whatever the cut edges give.
     let mut trace = Trace::default();
     if let Some(first) = waypoints.first() {
-        trace.push(first.location_lonlat, 0.0, None);
+        trace.push(first.location_lonlat, 0.0, None, None);
     }
     let mut corners_count = 0usize;
     let mut stops_count = 0.0;
@@ -938,8 +1043,8 @@ pub fn score_route_with(
                     if let Some(track) = track.as_mut() {
                         track.spend(c.start_m + c.length_m, t.energy_wh);
                     }
-                    trace.push(c.from, 0.0, None);
-                    trace.push(c.to, c.duration_s, Some(c.length_m));
+                    trace.push(c.from, 0.0, None, c.from_osm_id);
+                    trace.push(c.to, c.duration_s, Some(c.length_m), c.to_osm_id);
                     if ctx.include.speed_profile {
                         // On board: the accessories draw, the car does not drive.
                         let v = c.length_m / c.duration_s.max(1e-9);
@@ -962,8 +1067,8 @@ pub fn score_route_with(
                 Section::Drive(d) => {
                     if d.length_m() < MIN_DRIVE_M {
                         // Too short to synthesize, but still part of the line.
-                        for &(p, _) in &d.points {
-                            trace.push(p, 0.0, None);
+                        for (i, &(p, _)) in d.points.iter().enumerate() {
+                            trace.push(p, 0.0, None, d.point_osm_id(i));
                         }
                         continue;
                     }
@@ -1026,13 +1131,13 @@ pub fn score_route_with(
                         1.0
                     };
                     let mut previous_s_m = None;
-                    for &(p, s_m) in &d.points {
+                    for (i, &(p, s_m)) in d.points.iter().enumerate() {
                         let dt = previous_s_m.map_or(0.0, |s0| {
                             scale
                                 * (score.plan.time_at_distance(s_m)
                                     - score.plan.time_at_distance(s0))
                         });
-                        trace.push(p, dt.max(0.0), None);
+                        trace.push(p, dt.max(0.0), None, d.point_osm_id(i));
                         previous_s_m = Some(s_m);
                     }
                     if ctx.include.speed_profile {
@@ -1067,16 +1172,19 @@ pub fn score_route_with(
             duration_s: leg_totals.duration_s,
             energy_wh: leg_totals.energy_wh,
             annotations: Vec::new(),
+            osm_node_ids: Vec::new(),
         });
         total.add(&leg_totals);
     }
     // ... and ends at the snapped destination.
     if let Some(last) = waypoints.last() {
-        trace.push(last.location_lonlat, 0.0, None);
+        trace.end_at(last.location_lonlat);
     }
     if ctx.include.annotations {
-        for (leg, annotations) in out_legs.iter_mut().zip(trace.legs) {
+        let osm_ids = trace.leg_osm_ids();
+        for ((leg, annotations), ids) in out_legs.iter_mut().zip(trace.legs).zip(osm_ids) {
             leg.annotations = annotations;
+            leg.osm_node_ids = ids;
         }
     }
     let geometry = if ctx.include.geometry {

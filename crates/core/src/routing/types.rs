@@ -108,14 +108,17 @@ pub struct WaypointSnapping {
     pub approach: Approach,
 }
 
-/// How a matrix's points snap besides the radius (OSRM's `/table` with `bearings`,
-/// `approaches` and `snapping`): per source and per destination, empty for all default.
+/// A matrix's options besides the radius (OSRM's `/table` with `bearings`, `approaches`,
+/// `snapping` and `exclude`): snapping per source and per destination, empty for all
+/// default, and the classes kept off.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct MatrixSnapping {
+pub struct MatrixOptions {
     pub sources: Vec<WaypointSnapping>,
     pub destinations: Vec<WaypointSnapping>,
     /// Ferries too (OSRM's `snapping=any`).
     pub snap_to_any: bool,
+    /// No point snaps to these classes and no path uses them.
+    pub exclude: Exclude,
 }
 
 /// A `/nearest` question: the roads near `at` that these filters admit.
@@ -332,6 +335,10 @@ pub struct Leg {
     pub energy_wh: f64,
     /// One per geometry segment of the leg, when [`Include::annotations`] is set.
     pub annotations: Vec<SegmentAnnotation>,
+    /// With [`Include::annotations`] on a graph with shape node ids: the OSM node id of
+    /// each geometry point of the leg (`annotations` plus one). A snapped waypoint between
+    /// two nodes stands for the node before it at the start and after it at the end.
+    pub osm_node_ids: Vec<i64>,
 }
 
 /// Where a corner comes from.
