@@ -1,7 +1,8 @@
 //! Routes say where the synthesized drive asks more torque or power than the vehicle has
-//! (issue 11, "feasibility"): none for the Volt on the flat test town, and stretches where a
-//! car with a tenth of its motor pulls away from stops and up to speed. On climbs the drive
-//! slows to the steady speed the car can hold.
+//! (issue 11, "feasibility"): none for the Volt on the flat test town, none for a car with
+//! a tenth of its motor there either (its ramps keep within the motor's reserve), and
+//! stretches where a car too feeble to creep up 15 % is driven anyway. On climbs the drive
+//! slows to the steady speed the car can hold, in bends too.
 
 use std::sync::Arc;
 
@@ -27,15 +28,28 @@ fn weakened(torque_by: f64, power_by: f64) -> Vehicle {
 fn a_weak_motor_is_reported_over_its_limits() {
     let engine = town_engine();
     let req = RouteRequest::new(vec![a(), c()], volt(), typical());
-    let route = &engine.route(&req).expect("a route").routes[0];
-    let limits = &route.powertrain_limits;
+    let full = engine.route(&req).expect("a route").routes.remove(0);
+    let limits = &full.powertrain_limits;
     assert_eq!(limits.stretch_count, 0, "{limits:?}");
     assert_eq!(limits.over_limit_s, 0.0);
 
+    // A tenth of the motor on the flat town: the drive accelerates within it, slower.
     let req = RouteRequest::new(vec![a(), c()], weakened(10.0, 10.0), typical());
+    let weak = engine.route(&req).expect("a route").routes.remove(0);
+    println!(
+        "weak Volt on the flat: {:.1} s against {:.1} s; {:?}",
+        weak.duration_s, full.duration_s, weak.powertrain_limits
+    );
+    assert_eq!(weak.powertrain_limits.stretch_count, 0);
+    assert!(weak.duration_s > full.duration_s + 5.0);
+
+    // On 15 % climbs a car with a twentieth of the torque and a twelfth of the power
+    // cannot even creep up them: driven at the walking-pace floor, and reported.
+    let engine = RouteEngine::new(Arc::new(sloped_town(0.15))).expect("engine");
+    let req = RouteRequest::new(vec![a(), b()], weakened(20.0, 12.0), typical());
     let route = &engine.route(&req).expect("a route").routes[0];
     let limits = &route.powertrain_limits;
-    println!("weak Volt: {limits:?}");
+    println!("feeble Volt on 15 %: {limits:?}");
     assert!(limits.stretch_count > 0, "{limits:?}");
     assert!(limits.over_limit_s > 0.0 && limits.over_limit_m > 0.0);
     assert!(limits.stretches.len() <= limits.stretch_count);
@@ -104,18 +118,12 @@ fn climbs_are_driven_no_faster_than_the_car_can_hold() {
         fastest_mps > 0.8 * cap_mps,
         "the drive should reach the cap: {fastest_mps}"
     );
-    // What is left over the limits is the end of each acceleration back up to the cap
-    // after a bend (synthesis ramps at the driver's rate, and the pull's reserve shrinks
-    // to nothing at the cap): short stretches, never the climb at speed, which uncapped
-    // would be over the limits from end to end.
-    let longest_s = route
-        .powertrain_limits
-        .stretches
-        .iter()
-        .map(|s| s.duration_s)
-        .fold(0.0, f64::max);
+    // The ramps back up to the cap after each bend keep within the reserve, and the
+    // bends on the climb are driven at what the car holds through them: what is left over
+    // the limits are a few steps of a second, against 81 s in 62 stretches when the
+    // ramps took the driver's rate.
     assert!(
-        route.powertrain_limits.stretch_count > 0 && longest_s < 20.0,
+        route.powertrain_limits.over_limit_s < 5.0,
         "{:?} over {} s",
         route.powertrain_limits,
         route.duration_s

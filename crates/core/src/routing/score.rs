@@ -809,18 +809,6 @@ fn profile_samples(
     }
 }
 
-/// Slows each climb to the steady speed the vehicle can hold on it
-/// ([`EnergyAccumulator::max_steady_speed_mps`]): a driver does not ask for more than the
-/// car has. What the drive still asks beyond it (a hard start uphill) is reported in the
-/// route's `powertrain_limits`.
-fn cap_climbs(road: &mut Road, fresh: &EnergyAccumulator) {
-    for s in &mut road.segments {
-        if s.grade > 0.0 {
-            s.speed_limit_mps = fresh.max_steady_speed_mps(s.grade, s.speed_limit_mps);
-        }
-    }
-}
-
 /// Synthesizes the drive (stopping and, under `signals: expected`, passing) and steps each
 /// plan through the powertrain.
 fn synthesize_and_score(ctx: &ScoreContext<'_>, drive: &Drive) -> Result<DriveScore, RoutingError> {
@@ -832,9 +820,11 @@ fn synthesize_and_score(ctx: &ScoreContext<'_>, drive: &Drive) -> Result<DriveSc
     };
     type Run = (SpeedPlan, Totals, Vec<(f64, f64)>, Vec<OverLimit>);
     let run = |stop: bool, corners: bool, marked: bool| -> Result<Run, RoutingError> {
-        let mut road = drive.road(stop, corners);
-        cap_climbs(&mut road, ctx.fresh);
-        let plan = synth::plan(&road, ctx.driver).map_err(scoring_error)?;
+        // Within the vehicle: climbs and bends no faster than it holds them, ramps within
+        // its reserve. What the drive still asks beyond it (a climb too steep even at a
+        // walking pace, the battery's power) is reported in `powertrain_limits`.
+        let road = drive.road(stop, corners);
+        let plan = synth::plan_within(&road, ctx.driver, ctx.fresh).map_err(scoring_error)?;
         let wanted: &[f64] = if marked { &marks_m } else { &[] };
         let (result, drove) = drive_plan_marked(&plan, ctx.fresh, options, wanted);
         let totals = Totals::of(&result, &plan);

@@ -521,7 +521,7 @@ fn drive_cost(
     driver: &Driver,
     fresh: &EnergyAccumulator,
 ) -> Result<(f64, f64), RoutingError> {
-    let plan = synth::plan(road, driver).map_err(|e| RoutingError::Scoring {
+    let plan = synth::plan_within(road, driver, fresh).map_err(|e| RoutingError::Scoring {
         reason: format!("look-up table: {e}"),
     })?;
     let result = drive_plan(&plan, fresh, StepOptions::default());

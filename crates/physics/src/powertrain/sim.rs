@@ -367,6 +367,16 @@ impl EnergyAccumulator {
         lo
     }
 
+    /// Most acceleration the powertrain gives at `v_mps` on `grade` while cornering at
+    /// `lat_accel_mps2`: what its envelope pulls beyond road load, grade and the
+    /// cornering drag (step 2's terms), over the inertial mass. Negative where it cannot
+    /// even hold the speed.
+    pub fn max_accel_mps2(&self, v_mps: f64, grade: f64, lat_accel_mps2: f64) -> f64 {
+        let cornering_n = self.glider.cornering_coeff * lat_accel_mps2 * lat_accel_mps2;
+        (self.max_tractive_force_n(v_mps) - self.road_force_n(v_mps, grade) - cornering_n)
+            / self.glider.inertial_mass_kg
+    }
+
     /// Wheel force to hold `v_mps` on `grade`: road load and grade (step 2 without
     /// inertia and cornering).
     fn road_force_n(&self, v_mps: f64, grade: f64) -> f64 {

@@ -18,7 +18,10 @@ use thiserror::Error;
 
 pub use calibrate::{DriverFit, calibrate_driver};
 pub use driver::{CornerModel, Driver};
-pub use plan::{CornerPlan, Piece, SpeedPlan, State, corner_span_m, plan};
+pub use plan::{
+    AccelEnvelope, CornerPlan, DriverOnly, Piece, SpeedPlan, State, corner_span_m, plan,
+    plan_within,
+};
 pub use road::{Corner, Road, RoadSegment, Scenario};
 pub use sample::{StepOptions, StepSink, SynthTrace};
 pub use score::{CornerPenalty, HorizonPoint, corner_penalties, distance_horizon, score};

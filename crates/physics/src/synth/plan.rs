@@ -130,6 +130,95 @@ struct Node {
     length_m: f64,
     ceiling_mps: f64,
     dwell_s: f64,
+    /// Steepest grade along the node and the sharpest curvature of a corner on it:
+    /// what limits its acceleration ramp.
+    grade: f64,
+    curvature_per_m: f64,
+    /// The highest lateral acceleration of those corners at their cornering speeds.
+    corner_lat_mps2: f64,
+}
+
+/// What the vehicle can do, for a plan that keeps within it: the most acceleration its
+/// powertrain gives at `v_mps` on `grade` while cornering at `lat_accel_mps2` (after road
+/// load, the grade's pull and the cornering drag), in m/s²; negative where it cannot hold
+/// the speed. Synthesis knows no powertrain; the powertrain's accumulator implements this.
+pub trait AccelEnvelope {
+    fn max_accel_mps2(&self, v_mps: f64, grade: f64, lat_accel_mps2: f64) -> f64;
+
+    /// Highest speed up to `ceiling_mps` the vehicle holds through a bend of
+    /// `curvature_per_m` on `grade` (never below [`MIN_HELD_SPEED_MPS`], or the ceiling
+    /// when that is lower).
+    fn max_held_speed_mps(&self, grade: f64, curvature_per_m: f64, ceiling_mps: f64) -> f64 {
+        let holds = |v: f64| self.max_accel_mps2(v, grade, curvature_per_m * v * v) >= 0.0;
+        if !ceiling_mps.is_finite() || holds(ceiling_mps) {
+            return ceiling_mps;
+        }
+        let floor = MIN_HELD_SPEED_MPS.min(ceiling_mps);
+        if !holds(floor) {
+            return floor;
+        }
+        let (mut lo, mut hi) = (floor, ceiling_mps);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if holds(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+}
+
+/// The slowest a plan drives a climb or bend the vehicle cannot hold faster: the
+/// powertrain's climb floor (what it cannot do at a walking pace is reported as over its
+/// limits).
+pub const MIN_HELD_SPEED_MPS: f64 = crate::powertrain::sim::MIN_CLIMB_SPEED_MPS;
+
+/// No vehicle limit: the driver's own rates (the thesis's plans).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DriverOnly;
+
+impl AccelEnvelope for DriverOnly {
+    fn max_accel_mps2(&self, _v_mps: f64, _grade: f64, _lat_accel_mps2: f64) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// The share of the vehicle's reserve a ramp may use: the sampled drive's steps average
+/// the acceleration over a step, so the exact limit would graze the envelope.
+const ENVELOPE_SHARE: f64 = 0.97;
+/// The gentlest acceleration ramp, only to keep the ramp finite: where the vehicle has
+/// (almost) no reserve left at a node's speed the ramp grows too long for the node, and
+/// the solve lowers the node's speed until it fits.
+const MIN_RAMP_ACCEL_MPS2: f64 = 1e-3;
+
+/// The acceleration rates of a plan: the driver's, capped per node by the vehicle.
+struct Rates<'a> {
+    driver: &'a Driver,
+    envelope: &'a dyn AccelEnvelope,
+}
+
+impl Rates<'_> {
+    /// Peak acceleration of the ramp up to `u_mps` inside `node`: the driver's, or less
+    /// where the vehicle's reserve at `u_mps` (the ramp's fastest and so tightest point)
+    /// on the node's grade is smaller.
+    fn accel_peak_mps2(&self, node: &Node, u_mps: f64) -> f64 {
+        let straight = self.envelope.max_accel_mps2(u_mps, node.grade, 0.0);
+        // No reserve at all: the vehicle cannot even hold `u` (a climb beyond it, driven
+        // at the walking-pace floor and reported as over its limits). Crawling up to the
+        // floor would not make it feasible, only absurdly slow.
+        if straight.is_nan() || straight <= 0.0 {
+            return self.driver.accel_peak_mps2;
+        }
+        // In a bend the car runs at most at its cornering speed: the sharpest lateral
+        // acceleration on the node is that of its corners at the lower of the two.
+        let lat_mps2 = (node.curvature_per_m * u_mps * u_mps).min(node.corner_lat_mps2);
+        let reserve = ENVELOPE_SHARE * self.envelope.max_accel_mps2(u_mps, node.grade, lat_mps2);
+        self.driver
+            .accel_peak_mps2
+            .min(reserve.max(MIN_RAMP_ACCEL_MPS2))
+    }
 }
 
 /// Time and distance of one hill-model ramp between two speeds.
@@ -179,14 +268,29 @@ const TINY_NODE_M: f64 = 1e-6;
 
 /// Builds the speed plan of `road` as `driver` drives it.
 pub fn plan(road: &Road, driver: &Driver) -> Result<SpeedPlan, SynthError> {
+    plan_within(road, driver, &DriverOnly)
+}
+
+/// [`plan`] within what the vehicle can give (`envelope`): each climb and each bend is
+/// driven no faster than the car holds there, and each acceleration ramp keeps within
+/// the car's reserve at its top speed (on a climb, or at speed, it accelerates more
+/// gently than the driver would and so takes longer; a node too short for it peaks
+/// lower).
+pub fn plan_within(
+    road: &Road,
+    driver: &Driver,
+    envelope: &dyn AccelEnvelope,
+) -> Result<SpeedPlan, SynthError> {
     road.validate()?;
     driver.validate()?;
-    let segments = place_segments(road);
+    let segments = place_segments(road, envelope);
     let length_m = road.length_m();
-    let corners = lay_out_corners(road, driver, &segments);
-    let nodes = build_nodes(road, driver, &segments, &corners, length_m);
-    let speeds = solve_speeds(&nodes, driver)?;
-    let pieces = build_pieces(&nodes, &speeds, driver)?;
+    let corners = lay_out_corners(road, driver, &segments, envelope);
+    let mut nodes = build_nodes(road, driver, &segments, &corners, length_m);
+    mark_curvature(&mut nodes, &corners);
+    let rates = Rates { driver, envelope };
+    let speeds = solve_speeds(&nodes, &rates)?;
+    let pieces = build_pieces(&nodes, &speeds, &rates)?;
     let duration_s = pieces.last().map_or(0.0, |p| p.t0_s + p.duration_s);
     let curved = merge_curved(&corners);
     Ok(SpeedPlan {
@@ -199,15 +303,22 @@ pub fn plan(road: &Road, driver: &Driver) -> Result<SpeedPlan, SynthError> {
     })
 }
 
-fn place_segments(road: &Road) -> Vec<PlacedSegment> {
+/// The road's segments along it, each climb's limit lowered to the steady speed the
+/// vehicle holds on it: a driver does not ask for more than the car has.
+fn place_segments(road: &Road, envelope: &dyn AccelEnvelope) -> Vec<PlacedSegment> {
     let mut start_m = 0.0;
     road.segments
         .iter()
         .map(|segment| {
+            let speed_limit_mps = if segment.grade > 0.0 {
+                envelope.max_held_speed_mps(segment.grade, 0.0, segment.speed_limit_mps)
+            } else {
+                segment.speed_limit_mps
+            };
             let placed = PlacedSegment {
                 start_m,
                 end_m: start_m + segment.length_m,
-                speed_limit_mps: segment.speed_limit_mps,
+                speed_limit_mps,
                 grade: segment.grade,
             };
             start_m = placed.end_m;
@@ -245,14 +356,24 @@ pub fn corner_span_m(corner: &Corner, driver: &Driver, limit_mps: f64) -> f64 {
     arc_m + 2.0 * easement_m
 }
 
-fn lay_out_corners(road: &Road, driver: &Driver, segments: &[PlacedSegment]) -> Vec<CornerPlan> {
+/// The corners along the road, each at its cornering speed: the driver's (or the given
+/// one), within the limit and within what the vehicle holds through the bend on its grade.
+fn lay_out_corners(
+    road: &Road,
+    driver: &Driver,
+    segments: &[PlacedSegment],
+    envelope: &dyn AccelEnvelope,
+) -> Vec<CornerPlan> {
     let mut corners: Vec<CornerPlan> = road
         .corners
         .iter()
         .enumerate()
         .map(|(index, corner)| {
-            let limit_mps = segment_at(segments, corner.at_m).speed_limit_mps;
-            let (target_speed_mps, easement_m, arc_m) = corner_geometry(corner, driver, limit_mps);
+            let segment = segment_at(segments, corner.at_m);
+            let limit_mps = segment.speed_limit_mps;
+            let held_mps =
+                envelope.max_held_speed_mps(segment.grade, corner.curvature_per_m(), limit_mps);
+            let (target_speed_mps, easement_m, arc_m) = corner_geometry(corner, driver, held_mps);
             let total_m = arc_m + 2.0 * easement_m;
             let start_m = corner.at_m - total_m / 2.0;
             CornerPlan {
@@ -356,6 +477,9 @@ fn build_nodes(
                 length_m: 0.0,
                 ceiling_mps,
                 dwell_s: 0.0,
+                grade: 0.0,
+                curvature_per_m: 0.0,
+                corner_lat_mps2: 0.0,
             });
             node.ceiling_mps = node.ceiling_mps.min(ceiling_mps);
             node.dwell_s = node.dwell_s.max(dwell_s);
@@ -367,7 +491,8 @@ fn build_nodes(
         let (from_m, to_m) = (cut[0], cut[1]);
         push_points_at(&mut nodes, from_m, &mut next_point);
         let middle_m = (from_m + to_m) / 2.0;
-        let mut ceiling_mps = segment_at(segments, middle_m).speed_limit_mps;
+        let segment = segment_at(segments, middle_m);
+        let mut ceiling_mps = segment.speed_limit_mps;
         for &(c_from, c_to, speed) in &ceilings {
             if c_from <= middle_m && middle_m <= c_to {
                 ceiling_mps = ceiling_mps.min(speed);
@@ -377,11 +502,15 @@ fn build_nodes(
             // Equal ceilings side by side are one stretch to the planner.
             Some(last) if last.length_m > 0.0 && last.ceiling_mps == ceiling_mps => {
                 last.length_m += to_m - from_m;
+                last.grade = last.grade.max(segment.grade);
             }
             _ => nodes.push(Node {
                 length_m: to_m - from_m,
                 ceiling_mps,
                 dwell_s: 0.0,
+                grade: segment.grade,
+                curvature_per_m: 0.0,
+                corner_lat_mps2: 0.0,
             }),
         }
     }
@@ -389,11 +518,40 @@ fn build_nodes(
     nodes
 }
 
+/// Gives each node the sharpest curvature of the corners overlapping it, and their
+/// highest lateral acceleration at cornering speed.
+fn mark_curvature(nodes: &mut [Node], corners: &[CornerPlan]) {
+    let mut starts_m = Vec::with_capacity(nodes.len());
+    let mut at_m = 0.0;
+    for node in nodes.iter() {
+        starts_m.push(at_m);
+        at_m += node.length_m;
+    }
+    for corner in corners {
+        // The first node ending after the corner starts, then on while nodes start before
+        // it ends.
+        let mut i = starts_m
+            .partition_point(|&s| s <= corner.start_m)
+            .saturating_sub(1);
+        while i < nodes.len() && starts_m[i] < corner.end_m {
+            if starts_m[i] + nodes[i].length_m > corner.start_m {
+                let node = &mut nodes[i];
+                node.curvature_per_m = node.curvature_per_m.max(corner.curvature_per_m);
+                let lat_mps2 = corner.curvature_per_m * corner.target_speed_mps.powi(2);
+                node.corner_lat_mps2 = node.corner_lat_mps2.max(lat_mps2);
+            }
+            i += 1;
+        }
+    }
+}
+
 /// Metres of ramps node `i` must hold if it runs at `u`, given its neighbours' speeds.
-fn ramps_in_node_m(speeds: &[f64], i: usize, u: f64, driver: &Driver) -> f64 {
+fn ramps_in_node_m(nodes: &[Node], speeds: &[f64], i: usize, u: f64, rates: &Rates<'_>) -> f64 {
+    let driver = rates.driver;
     let mut needed_m = 0.0;
     if i > 0 && speeds[i - 1] < u {
-        needed_m += ramp_distance_m(speeds[i - 1], u, driver.accel_peak_mps2, driver.jerk_mps3);
+        let peak = rates.accel_peak_mps2(&nodes[i], u);
+        needed_m += ramp_distance_m(speeds[i - 1], u, peak, driver.jerk_mps3);
     }
     if i + 1 < speeds.len() && speeds[i + 1] < u {
         needed_m += ramp_distance_m(u, speeds[i + 1], driver.decel_peak_mps2, driver.jerk_mps3);
@@ -401,7 +559,7 @@ fn ramps_in_node_m(speeds: &[f64], i: usize, u: f64, driver: &Driver) -> f64 {
     needed_m
 }
 
-fn solve_speeds(nodes: &[Node], driver: &Driver) -> Result<Vec<f64>, SynthError> {
+fn solve_speeds(nodes: &[Node], rates: &Rates<'_>) -> Result<Vec<f64>, SynthError> {
     let mut speeds: Vec<f64> = nodes.iter().map(|node| node.ceiling_mps).collect();
     let n = nodes.len();
     let mut queued = vec![true; n];
@@ -415,7 +573,7 @@ fn solve_speeds(nodes: &[Node], driver: &Driver) -> Result<Vec<f64>, SynthError>
             .ok_or(SynthError::PlanDidNotConverge)?;
         let length_m = nodes[i].length_m;
         let u = speeds[i];
-        if ramps_in_node_m(&speeds, i, u, driver) <= length_m + FIT_SLACK_M {
+        if ramps_in_node_m(nodes, &speeds, i, u, rates) <= length_m + FIT_SLACK_M {
             continue;
         }
         // Largest speed whose ramps fit; at the slower neighbour's speed there are none
@@ -426,12 +584,12 @@ fn solve_speeds(nodes: &[Node], driver: &Driver) -> Result<Vec<f64>, SynthError>
             .map(|j| speeds[j])
             .fold(u, f64::min);
         let mut high = u;
-        if ramps_in_node_m(&speeds, i, low, driver) > length_m + FIT_SLACK_M {
+        if ramps_in_node_m(nodes, &speeds, i, low, rates) > length_m + FIT_SLACK_M {
             low = 0.0;
         }
         for _ in 0..64 {
             let middle = (low + high) / 2.0;
-            if ramps_in_node_m(&speeds, i, middle, driver) <= length_m {
+            if ramps_in_node_m(nodes, &speeds, i, middle, rates) <= length_m {
                 low = middle;
             } else {
                 high = middle;
@@ -500,7 +658,12 @@ fn push_piece(
     pieces.push(piece);
 }
 
-fn build_pieces(nodes: &[Node], speeds: &[f64], driver: &Driver) -> Result<Vec<Piece>, SynthError> {
+fn build_pieces(
+    nodes: &[Node],
+    speeds: &[f64],
+    rates: &Rates<'_>,
+) -> Result<Vec<Piece>, SynthError> {
+    let driver = rates.driver;
     let mut pieces = Vec::with_capacity(nodes.len() * 4);
     let mut clock = State {
         s_m: 0.0,
@@ -516,15 +679,9 @@ fn build_pieces(nodes: &[Node], speeds: &[f64], driver: &Driver) -> Result<Vec<P
         clock.s_m = node_start_m;
         let mut ramps_m = 0.0;
         if i > 0 && speeds[i - 1] < u {
-            ramps_m += ramp_distance_m(speeds[i - 1], u, driver.accel_peak_mps2, driver.jerk_mps3);
-            push_ramp(
-                &mut pieces,
-                &mut clock,
-                &mut t_s,
-                u,
-                driver.accel_peak_mps2,
-                driver.jerk_mps3,
-            );
+            let peak = rates.accel_peak_mps2(node, u);
+            ramps_m += ramp_distance_m(speeds[i - 1], u, peak, driver.jerk_mps3);
+            push_ramp(&mut pieces, &mut clock, &mut t_s, u, peak, driver.jerk_mps3);
         }
         let decel_m = match speeds.get(i + 1) {
             Some(&next) if next < u => {
@@ -723,6 +880,73 @@ mod tests {
             t += dt;
         }
         assert!((plan.pieces.last().unwrap().end().s_m - 800.0).abs() < 1e-6);
+    }
+
+    /// A toy vehicle: a reserve falling linearly with speed, less on a climb, and a
+    /// cornering drag.
+    struct Linear;
+
+    impl AccelEnvelope for Linear {
+        fn max_accel_mps2(&self, v_mps: f64, grade: f64, lat_accel_mps2: f64) -> f64 {
+            1.2 - 0.05 * v_mps - 9.81 * grade - 0.1 * lat_accel_mps2
+        }
+    }
+
+    #[test]
+    fn ramps_keep_within_the_vehicle() {
+        let mut road = Road::uniform(1200.0, 20.0, 0.05);
+        road.stops_at_m = vec![400.0];
+        road.corners = vec![Corner {
+            at_m: 800.0,
+            radius_m: 40.0,
+            angle_deg: 90.0,
+            speed_mps: None,
+        }];
+        let driver = typical();
+        let free = plan(&road, &driver).unwrap();
+        let held = plan_within(&road, &driver, &Linear).unwrap();
+        check_continuity(&held);
+        assert!((held.pieces.last().unwrap().end().s_m - 1200.0).abs() < 1e-6);
+        assert!(held.duration_s > free.duration_s);
+        let mut worst = f64::INFINITY;
+        for piece in &held.pieces {
+            for step in 0..=20 {
+                let state = piece.state_at(piece.duration_s * step as f64 / 20.0);
+                if state.a_mps2 > 1e-9 {
+                    let lat = held.curvature_at(state.s_m) * state.v_mps * state.v_mps;
+                    let reserve = Linear.max_accel_mps2(state.v_mps, 0.05, lat);
+                    worst = worst.min(reserve - state.a_mps2);
+                }
+            }
+        }
+        assert!(worst >= -1e-9, "a ramp exceeds the reserve by {}", -worst);
+        // 5 % leaves 0.71 m/s² at rest and none at 14.3 m/s: the corner is driven no
+        // faster than the car holds there, the road below it.
+        let corner = held.corners[0];
+        assert!(
+            corner.target_speed_mps < 14.3,
+            "{}",
+            corner.target_speed_mps
+        );
+        assert!(held.speed_at_distance(1100.0) < 14.3);
+        // Without a vehicle the plan is the thesis's.
+        assert_eq!(plan_within(&road, &driver, &DriverOnly).unwrap(), free);
+    }
+
+    #[test]
+    fn a_climb_beyond_the_car_is_driven_at_the_drivers_rate() {
+        // No reserve at all anywhere: ramps at the driver's rate, not a crawl.
+        struct Nothing;
+        impl AccelEnvelope for Nothing {
+            fn max_accel_mps2(&self, _: f64, _: f64, _: f64) -> f64 {
+                -1.0
+            }
+        }
+        let road = Road::uniform(300.0, 10.0, 0.0);
+        let driver = typical();
+        let held = plan_within(&road, &driver, &Nothing).unwrap();
+        let corner_free = plan(&road, &driver).unwrap();
+        assert_eq!(held.duration_s, corner_free.duration_s);
     }
 
     #[test]

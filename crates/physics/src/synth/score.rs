@@ -5,7 +5,7 @@
 //! validates the vehicle once) and clone it per candidate: a clone is a copy of a few
 //! hundred bytes, with no allocation.
 
-use super::plan::{SpeedPlan, corner_span_m, plan};
+use super::plan::{AccelEnvelope, SpeedPlan, corner_span_m, plan};
 use super::road::{Corner, Road};
 use super::sample::{StepOptions, StepSink};
 use super::{Driver, SynthError};
@@ -15,6 +15,12 @@ impl StepSink for EnergyAccumulator {
     #[inline]
     fn step(&mut self, dt_s: f64, v_prev_mps: f64, v_mps: f64, grade: f64, lat_accel_mps2: f64) {
         EnergyAccumulator::step(self, dt_s, v_prev_mps, v_mps, grade, lat_accel_mps2);
+    }
+}
+
+impl AccelEnvelope for EnergyAccumulator {
+    fn max_accel_mps2(&self, v_mps: f64, grade: f64, lat_accel_mps2: f64) -> f64 {
+        EnergyAccumulator::max_accel_mps2(self, v_mps, grade, lat_accel_mps2)
     }
 }
 
