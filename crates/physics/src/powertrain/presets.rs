@@ -119,7 +119,8 @@ struct FastsimBev {
     traction_force_n: f64,
     max_power_w: f64,
     regen_max_power_w: f64,
-    /// k_c·T_ref², k_i·ω_ref, k_w·ω_ref³, C.
+    /// k_c·T_ref², k_i·ω_ref, k_w·ω_ref³, C: the copper, iron, windage and constant terms
+    /// of [`Motor`] (see `tools/fastsim_presets.py` for each preset's fit).
     loss_w: [f64; 4],
     max_torque_nm: f64,
     capacity_wh: f64,
@@ -177,7 +178,11 @@ fn fastsim_bev(b: FastsimBev) -> Vehicle {
 
 /// 2017 Chevrolet Bolt EV: PyPI `fastsim` 2.1.5, `fastsim/resources/FASTSim_py_veh_db.csv`
 /// row 17 ("2017 CHEVROLET Bolt"), converted by `tools/fastsim_presets.py`. Final drive
-/// 7.05:1 is the manufacturer's specification (not in FASTSim).
+/// 7.05:1 is the manufacturer's specification (not in FASTSim). The loss map is fitted over
+/// FASTSim's full load range, traction and regen, to the loss energy of FASTSim's own drives
+/// (UDDS, HWFET, US06 flat, on ±6 % hills and over a ±6 % pass): within ±10 % of it on the
+/// flat and hilly drives, −21…−1 % over the pass (the map has no term linear in torque,
+/// FASTSim's power-only efficiency makes the loss nearly linear in power).
 fn bolt_2017() -> Vehicle {
     fastsim_bev(FastsimBev {
         name: "bolt-2017",
@@ -195,7 +200,7 @@ fn bolt_2017() -> Vehicle {
         traction_force_n: 8449.4,
         max_power_w: 150_000.0,
         regen_max_power_w: 150_000.0,
-        loss_w: [3572.5, 745.8, 0.0, 338.1],
+        loss_w: [18_564.5, 992.5, 0.0, 24.5],
         max_torque_nm: 402.7,
         capacity_wh: 60_000.0,
         initial_soc: 0.98,
@@ -216,7 +221,9 @@ fn bolt_2017() -> Vehicle {
 
 /// 2016 Nissan Leaf 30 kWh: PyPI `fastsim` 2.1.5, `fastsim/resources/FASTSim_py_veh_db.csv`
 /// row 20 ("2016 Nissan Leaf 30 kWh"), converted by `tools/fastsim_presets.py`. Final drive
-/// 8.19:1 is the manufacturer's specification (not in FASTSim).
+/// 8.19:1 is the manufacturer's specification (not in FASTSim). Loss map fitted over the full
+/// load range as the Bolt's: within ±10 % of FASTSim's loss energy on the flat and hilly
+/// drives, −20…−5 % over the pass.
 fn leaf_2016() -> Vehicle {
     fastsim_bev(FastsimBev {
         name: "leaf-2016",
@@ -234,7 +241,7 @@ fn leaf_2016() -> Vehicle {
         traction_force_n: 6628.4,
         max_power_w: 80_000.0,
         regen_max_power_w: 80_000.0,
-        loss_w: [2024.5, 217.5, 0.0, 354.4],
+        loss_w: [11_884.6, 498.0, 11.4, 0.0],
         max_torque_nm: 271.9,
         capacity_wh: 30_000.0,
         initial_soc: 0.95,
@@ -254,7 +261,10 @@ fn leaf_2016() -> Vehicle {
 /// 2022 Tesla Model 3 RWD: PyPI `fastsim` 2.1.5,
 /// `fastsim/resources/vehdb/2022_Tesla_Model_3_RWD.csv`, converted by
 /// `tools/fastsim_presets.py`. Final drive 9.04:1 is the manufacturer's specification (not in
-/// FASTSim). Regen power is capped by FASTSim's battery power (201.2 kW).
+/// FASTSim). Regen power is capped by FASTSim's battery power (201.2 kW). The loss map is still
+/// the fit up to 40 % load (traction only): the Bolt's and the Leaf's full-range fit would
+/// take its US06 battery energy to +7 % of FASTSim's (the thesis battery circuit already loses
+/// more than FASTSim's there), past the 6 % of `tests/it/powertrain_presets.rs`.
 fn model3_2022() -> Vehicle {
     fastsim_bev(FastsimBev {
         name: "model3-2022",
