@@ -5,5 +5,6 @@
 
 pub mod curves;
 pub mod geodesy;
+pub mod representative;
 pub mod simplify;
 pub mod turns;

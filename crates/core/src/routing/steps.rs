@@ -17,7 +17,7 @@ use super::score::cut_shape;
 use super::search::EdgePath;
 use super::types::{EdgeMark, SnappedWaypoint};
 use crate::geometry::geodesy::{bearing_deg, haversine_m};
-use crate::geometry::turns::turn_between;
+use crate::geometry::representative::{RoadKind, representative_bearing_deg};
 use crate::graph::{NO_EDGE, RoadClass, RoadGraph, edge_flags};
 
 /// How far from a node the bearing of a road is measured.
@@ -263,6 +263,72 @@ fn arriving_bearing(points: &[[f64; 2]]) -> f64 {
     (leaving_bearing(&back) + 180.0).rem_euclid(360.0)
 }
 
+/// How OSRM's coordinate extractor treats edge `e`'s road.
+fn road_kind(g: &RoadGraph, e: u32) -> RoadKind {
+    let offset_factor = match g.edge_class[e as usize] {
+        RoadClass::Motorway | RoadClass::MotorwayLink | RoadClass::Trunk | RoadClass::TrunkLink => {
+            2.5
+        }
+        RoadClass::Primary | RoadClass::PrimaryLink => 1.5,
+        _ => 1.0,
+    };
+    RoadKind {
+        roundabout: is_roundabout(g, e),
+        low_priority: g.edge_class[e as usize] == RoadClass::Service,
+        offset_factor,
+    }
+}
+
+/// Bearing away from `node` along the road of `line` (which starts at `node`), as OSRM
+/// measures it: at a node joining two roads, the first shape point more than a metre
+/// away; elsewhere the representative coordinate ([`representative_bearing_deg`]).
+fn osrm_bearing(line: &[[f64; 2]], kind: RoadKind, roads_at_node: usize) -> f64 {
+    if roads_at_node <= 2 {
+        let origin = line.first().copied().unwrap_or([0.0, 0.0]);
+        let close = line
+            .iter()
+            .copied()
+            .find(|&p| haversine_m(origin, p) > 1.0)
+            .or_else(|| line.last().copied())
+            .unwrap_or(origin);
+        return bearing_deg(origin, close);
+    }
+    representative_bearing_deg(line, kind)
+}
+
+/// Every road at `node` as (edge, bearing away from the node as OSRM measures it, whether
+/// the edge leaves the node): the edges leaving it, and the one-way roads that only
+/// arrive (their line walked back from the node). A two-way road counts once.
+fn roads_with_bearings(g: &RoadGraph, node: u32) -> Vec<(u32, f64, bool)> {
+    let mut lines: Vec<(u32, Vec<[f64; 2]>, bool)> = g
+        .out_edges(node)
+        .map(|o| (o, g.edge_shape(o).to_vec(), true))
+        .collect();
+    for &i in g.in_edges_of(node) {
+        if g.edge_reverse[i as usize] == NO_EDGE {
+            lines.push((i, g.edge_shape(i).iter().rev().copied().collect(), false));
+        }
+    }
+    let count = lines.len();
+    lines
+        .into_iter()
+        .map(|(e, line, out)| (e, osrm_bearing(&line, road_kind(g, e), count), out))
+        .collect()
+}
+
+/// The turn from `from` into `to` (which leaves `from`'s head) as OSRM's guidance sees
+/// it, in degrees off straight on, + left: from the bearings of the two roads' lines away
+/// from the node.
+fn osrm_deviation(g: &RoadGraph, from: u32, to: u32) -> f64 {
+    let roads = roads_at(g, from).len() + 1;
+    let back: Vec<[f64; 2]> = g.edge_shape(from).iter().rev().copied().collect();
+    let uturn_bearing = osrm_bearing(&back, road_kind(g, from), roads);
+    let out_bearing = osrm_bearing(g.edge_shape(to), road_kind(g, to), roads);
+    // OSRM's angle: 180 straight on, below it to the right.
+    let angle = (uturn_bearing - out_bearing).rem_euclid(360.0);
+    angle - 180.0
+}
+
 fn is_roundabout(g: &RoadGraph, e: u32) -> bool {
     g.has_flag(e, edge_flags::ROUNDABOUT)
 }
@@ -292,19 +358,12 @@ fn intersection_at(g: &RoadGraph, arriving: u32, leaving: Option<u32>) -> Inters
     let back = g.edge_reverse[arriving as usize];
     // (bearing, entry, is the arriving road, is the leaving road)
     let mut roads: Vec<(u16, bool, bool, bool)> = Vec::new();
-    for o in g.out_edges(node) {
-        let entry = (o != back || leaving == Some(o)) && g.turn_allowed(arriving, o);
-        roads.push((
-            bearing_u16(leaving_bearing(g.edge_shape(o))),
-            entry,
-            o == back,
-            leaving == Some(o),
-        ));
-    }
-    for &i in g.in_edges_of(node) {
-        if g.edge_reverse[i as usize] == NO_EDGE {
-            let b = (arriving_bearing(g.edge_shape(i)) + 180.0).rem_euclid(360.0);
-            roads.push((bearing_u16(b), false, i == arriving, false));
+    for (e, bearing, leaves) in roads_with_bearings(g, node) {
+        if leaves {
+            let entry = (e != back || leaving == Some(e)) && g.turn_allowed(arriving, e);
+            roads.push((bearing_u16(bearing), entry, e == back, leaving == Some(e)));
+        } else {
+            roads.push((bearing_u16(bearing), false, e == arriving, false));
         }
     }
     roads.sort_by_key(|r| (r.0, r.3));
@@ -367,18 +426,11 @@ const RING_TURN_MIN_SEPARATION_DEG: f64 = 35.0;
 /// Roads at `node` that are not ring roads, as (edge, leaving bearing); one per road
 /// (a two-way road counts once).
 fn roads_off_ring(g: &RoadGraph, node: u32) -> Vec<(u32, f64)> {
-    let mut out: Vec<(u32, f64)> = g
-        .out_edges(node)
-        .filter(|&o| !is_roundabout(g, o))
-        .map(|o| (o, leaving_bearing(g.edge_shape(o))))
-        .collect();
-    for &i in g.in_edges_of(node) {
-        if !is_roundabout(g, i) && g.edge_reverse[i as usize] == NO_EDGE {
-            let b = (arriving_bearing(g.edge_shape(i)) + 180.0).rem_euclid(360.0);
-            out.push((i, b));
-        }
-    }
-    out
+    roads_with_bearings(g, node)
+        .into_iter()
+        .filter(|&(e, _, _)| !is_roundabout(g, e))
+        .map(|(e, b, _)| (e, b))
+        .collect()
 }
 
 /// The kind of the ring `start` lies on (see [`RingKind`]).
@@ -547,7 +599,7 @@ fn classify(
     to: u32,
     language: Option<&str>,
 ) -> Option<(ManeuverType, Option<Modifier>)> {
-    let deviation = turn_between(g.edge_shape(from), g.edge_shape(to)).angle_deg;
+    let deviation = osrm_deviation(g, from, to);
     let modifier = Modifier::from_deviation(deviation);
     if to == g.edge_reverse[from as usize] {
         return Some((ManeuverType::Continue, Some(Modifier::Uturn)));
@@ -562,20 +614,11 @@ fn classify(
             RingKind::Plain
         }
     };
-    // On and off a ring the direction is the one of the first and last segments: a
-    // chord further along would follow the ring's own curve (OSRM's bearings there are
-    // those of the segments at the node too).
-    let ring_modifier = || {
-        let a = g.edge_shape(from);
-        let b = g.edge_shape(to);
-        let last = &a[a.len().saturating_sub(2)..];
-        let first = &b[..b.len().min(2)];
-        Modifier::from_deviation(turn_between(last, first).angle_deg)
-    };
+    // On and off a ring the direction is the turn's own: OSRM looks 2 m along the ring
+    // road (`osrm_deviation`), so the ring's curve further on does not count.
     match (ring(from), ring(to)) {
         (RingKind::Plain, RingKind::Plain) => {}
         (RingKind::Plain, kind) => {
-            let modifier = ring_modifier();
             let kind = match kind {
                 RingKind::Rotary => ManeuverType::Rotary,
                 RingKind::RoundaboutTurn => ManeuverType::RoundaboutTurn,
@@ -585,7 +628,6 @@ fn classify(
         }
         (RingKind::RoundaboutTurn, RingKind::Plain) => return None,
         (kind, RingKind::Plain) => {
-            let modifier = ring_modifier();
             let kind = if kind == RingKind::Rotary {
                 ManeuverType::ExitRotary
             } else {
@@ -613,19 +655,17 @@ fn classify(
         return Some((ManeuverType::OnRamp, Some(ramp_modifier)));
     }
     if is_link(cf) && is_highway(ct) {
-        return Some((ManeuverType::Merge, Some(ramp_modifier)));
+        return Some((
+            ManeuverType::Merge,
+            Some(merge_side(g, from, to).unwrap_or(ramp_modifier)),
+        ));
     }
     let node = g.edge_head[from as usize];
     let back = g.edge_reverse[from as usize];
     let options: Vec<(u32, f64)> = g
         .out_edges(node)
         .filter(|&o| o != back && g.turn_allowed(from, o))
-        .map(|o| {
-            (
-                o,
-                turn_between(g.edge_shape(from), g.edge_shape(o)).angle_deg,
-            )
-        })
+        .map(|o| (o, osrm_deviation(g, from, o)))
         .collect();
     let here = names(g, from, language);
     let there = names(g, to, language);
@@ -687,18 +727,35 @@ fn classify(
 fn roads_at(g: &RoadGraph, from: u32) -> Vec<(u32, f64)> {
     let node = g.edge_head[from as usize];
     let back = g.edge_reverse[from as usize];
-    let mut out: Vec<(u32, f64)> = g
-        .out_edges(node)
-        .filter(|&o| o != back)
-        .map(|o| (o, leaving_bearing(g.edge_shape(o))))
-        .collect();
-    for &i in g.in_edges_of(node) {
-        if i != from && g.edge_reverse[i as usize] == NO_EDGE {
-            let b = (arriving_bearing(g.edge_shape(i)) + 180.0).rem_euclid(360.0);
-            out.push((i, b));
-        }
-    }
-    out
+    roads_with_bearings(g, node)
+        .into_iter()
+        .filter(|&(e, _, leaves)| if leaves { e != back } else { e != from })
+        .map(|(e, b, _)| (e, b))
+        .collect()
+}
+
+/// The bearing `e` leaves its tail with, as OSRM measures it.
+fn osrm_leaving_bearing(g: &RoadGraph, e: u32) -> f64 {
+    let node = g.edge_tail[e as usize];
+    roads_with_bearings(g, node)
+        .into_iter()
+        .find(|&(o, _, leaves)| leaves && o == e)
+        .map_or_else(|| leaving_bearing(g.edge_shape(e)), |(_, b, _)| b)
+}
+
+/// The bearing `from` arrives at its head with, as OSRM measures it (the road's own
+/// bearing away from the node, turned round).
+fn osrm_arriving_bearing(g: &RoadGraph, from: u32) -> f64 {
+    let node = g.edge_head[from as usize];
+    let back = g.edge_reverse[from as usize];
+    let away = roads_with_bearings(g, node)
+        .into_iter()
+        .find(|&(e, _, leaves)| if leaves { e == back } else { e == from })
+        .map_or_else(
+            || arriving_bearing(g.edge_shape(from)) + 180.0,
+            |(_, b, _)| b,
+        );
+    (away + 180.0).rem_euclid(360.0)
 }
 
 fn bearing_gap_deg(a: f64, b: f64) -> f64 {
@@ -713,8 +770,11 @@ fn is_through_street(g: &RoadGraph, from: u32, to: u32, language: Option<&str>) 
     if there.0.is_empty() {
         return false;
     }
-    let to_bearing = leaving_bearing(g.edge_shape(to));
-    roads_at(g, from).into_iter().any(|(o, bearing)| {
+    let roads = roads_at(g, from);
+    let Some(&(_, to_bearing)) = roads.iter().find(|(o, _)| *o == to) else {
+        return false;
+    };
+    roads.into_iter().any(|(o, bearing)| {
         if o == to || g.edge_class[o as usize] != g.edge_class[to as usize] {
             return false;
         }
@@ -741,11 +801,11 @@ fn obvious_name_change(
         return (ManeuverType::NewName, Some(modifier));
     }
     if matches!(g.edge_class[to as usize], RoadClass::Motorway) {
-        let side = if deviation < 0.0 {
+        let side = merge_side(g, from, to).unwrap_or(if deviation < 0.0 {
             Modifier::SlightRight
         } else {
             Modifier::SlightLeft
-        };
+        });
         return (ManeuverType::Merge, Some(side));
     }
     let long = f64::from(g.edge_length_m[to as usize]) > OBVIOUS_STRAIGHT_MIN_M;
@@ -756,6 +816,31 @@ fn obvious_name_change(
     }
 }
 
+/// The side a merge moves to: towards the road being joined. That road's part behind
+/// the node is the one lying most nearly opposite `to`; merging from its left is a
+/// `slight right` (left-hand Malta's slips join from the left), whatever small angle the
+/// slip itself makes. `None` without such a road.
+fn merge_side(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
+    let roads = roads_at(g, from);
+    let &(_, out) = roads.iter().find(|(o, _)| *o == to)?;
+    let (_, joined_back) = roads
+        .iter()
+        .filter(|(o, _)| *o != to)
+        .map(|&(o, b)| (o, b))
+        .max_by(|a, b| bearing_gap_deg(a.1, out).total_cmp(&bearing_gap_deg(b.1, out)))?;
+    if bearing_gap_deg(joined_back, out) < THROUGH_STREET_MIN_DEG - 45.0 {
+        return None;
+    }
+    let own_back = (osrm_arriving_bearing(g, from) + 180.0).rem_euclid(360.0);
+    // Clockwise from our own road back is to our right.
+    let d = (joined_back - own_back + 540.0).rem_euclid(360.0) - 180.0;
+    Some(if d < 0.0 {
+        Modifier::SlightRight
+    } else {
+        Modifier::SlightLeft
+    })
+}
+
 /// OSRM's end of road: a T, where the road arrived on meets one road that goes off to
 /// both sides (the two others about 90° right and left, well apart); `None` elsewhere.
 fn end_of_road(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
@@ -763,7 +848,7 @@ fn end_of_road(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
     if roads.len() != 2 || !roads.iter().any(|(o, _)| *o == to) {
         return None;
     }
-    let arrive = arriving_bearing(g.edge_shape(from));
+    let arrive = osrm_arriving_bearing(g, from);
     // Deviation of each road from straight on, + left.
     let dev = |b: f64| (arrive - b + 540.0).rem_euclid(360.0) - 180.0;
     let (mut right, mut left) = (None, None);
@@ -886,7 +971,7 @@ pub fn leg_steps(
             if leaves_ring {
                 // A `roundabout turn` has no exit step: its entry takes the exit.
                 in_roundabout = false;
-                close_ring(&mut starts, exits_passed, leaving_bearing(g.edge_shape(b)));
+                close_ring(&mut starts, exits_passed, osrm_leaving_bearing(g, b));
             }
             continue;
         };
