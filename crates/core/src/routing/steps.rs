@@ -35,8 +35,8 @@ const NAME_SEGMENT_CUTOFF_M: f64 = 105.0;
 /// end of road lie within it of 90°.
 const NARROW_TURN_DEG: f64 = 35.0;
 /// Two roads at a node this far apart in bearing lie straight across (OSRM: 180° less
-/// its FUZZY_ANGLE_DIFFERENCE of 15°).
-const THROUGH_STREET_MIN_DEG: f64 = 165.0;
+/// its FUZZY_ANGLE_DIFFERENCE of 25°, osrm-backend 5.2x).
+const THROUGH_STREET_MIN_DEG: f64 = 155.0;
 /// A narrow obvious turn onto a through street reads `straight` when the road goes on
 /// at least this far (OSRM: twice its MAX_COLLAPSE_DISTANCE of 30 m).
 const OBVIOUS_STRAIGHT_MIN_M: f64 = 60.0;
@@ -828,7 +828,7 @@ fn merge_side(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
         .filter(|(o, _)| *o != to)
         .map(|&(o, b)| (o, b))
         .max_by(|a, b| bearing_gap_deg(a.1, out).total_cmp(&bearing_gap_deg(b.1, out)))?;
-    if bearing_gap_deg(joined_back, out) < THROUGH_STREET_MIN_DEG - 45.0 {
+    if bearing_gap_deg(joined_back, out) < THROUGH_STREET_MIN_DEG - 35.0 {
         return None;
     }
     let own_back = (osrm_arriving_bearing(g, from) + 180.0).rem_euclid(360.0);
