@@ -2404,6 +2404,13 @@ components:
       required:
       - sources
       properties:
+        avoid:
+          type: array
+          items:
+            type: string
+          description: |-
+            Road classes to keep off, as on `/v1/routes`: any of `toll`, `motorway`, `ferry`.
+            No point snaps to them and no path (nor the `reachable` search) uses them.
         departure_soc:
           type:
           - number

@@ -447,6 +447,26 @@ async fn table_excludes_classes() {
     assert_eq!(free["distances"][0][1], kept_off["distances"][0][1]);
     let bad = table("exclude=bridges").await;
     assert_eq!(bad["code"], "InvalidValue", "{bad}");
+
+    // The native matrix takes the same exclusion as `avoid`.
+    let points = [[14.5120, 35.8975], [14.5030, 35.9120], [14.2400, 36.0440]];
+    let body = |avoid: serde_json::Value| serde_json::json!({"sources": [points[0]], "destinations": points, "avoid": avoid});
+    let native = |avoid| {
+        let state = state.clone();
+        let request = crate::common::post_json("/v1/matrix", &body(avoid));
+        async move { call(state, request).await.json() }
+    };
+    let free = native(serde_json::json!([])).await;
+    let kept_off = native(serde_json::json!(["ferry"])).await;
+    assert!(free["durations_s"][0][2].as_f64().is_some(), "{free}");
+    assert!(kept_off["durations_s"][0][2].is_null(), "{kept_off}");
+    assert_eq!(free["durations_s"][0][1], kept_off["durations_s"][0][1]);
+    let bad = native(serde_json::json!(["bridges"])).await;
+    assert_eq!(bad["code"], "InvalidParameter", "{bad}");
+    assert!(
+        bad["message"].as_str().is_some_and(|m| m.contains("avoid")),
+        "{bad}"
+    );
 }
 
 /// `/table` with `exclude=motorway` on the nav town: the trip over the motorway takes the

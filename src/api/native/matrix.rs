@@ -5,13 +5,13 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::profiles::{ProfileRef, resolve_driver, resolve_vehicle};
-use super::routes::{Waypoint, check_snap_radius, check_soc};
+use super::routes::{Waypoint, check_snap_radius, check_soc, parse_exclude};
 use crate::api::coords::check_lonlat;
 use crate::api::error::{ApiError, ErrorBody};
 use crate::api::extract::ApiJson;
 use crate::api::finite::FiniteJson;
 use crate::api::state::{AppState, Caller, InFlightPermit, Limits};
-use crate::routing::MatrixRequest as EngineMatrixRequest;
+use crate::routing::{MatrixOptions, MatrixRequest as EngineMatrixRequest};
 
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -37,6 +37,10 @@ pub struct MatrixRequest {
     /// destinations the battery reaches (`reachable`).
     #[serde(default)]
     pub departure_soc: Option<f64>,
+    /// Road classes to keep off, as on `/v1/routes`: any of `toll`, `motorway`, `ferry`.
+    /// No point snaps to them and no path (nor the `reachable` search) uses them.
+    #[serde(default)]
+    pub avoid: Vec<String>,
 }
 
 /// `x[i][j]` from source `i` to destination `j` along the time-fastest path; `null`
@@ -116,6 +120,10 @@ pub async fn post_matrix(
     for (i, &p) in destinations.iter().enumerate() {
         check_lonlat(&format!("destinations[{i}]"), p)?;
     }
+    let options = MatrixOptions {
+        exclude: parse_exclude("avoid", body.avoid.iter().map(String::as_str))?,
+        ..MatrixOptions::default()
+    };
     let request = EngineMatrixRequest {
         sources,
         destinations,
@@ -126,7 +134,7 @@ pub async fn post_matrix(
     };
     let engine = state.engine.clone();
     let matrix = state
-        .run_blocking(Some(permit), move || engine.matrix(&request))
+        .run_blocking(Some(permit), move || engine.matrix_with(&request, &options))
         .await?
         .map_err(ApiError::from)?;
     let waypoint = |w: &crate::routing::SnappedWaypoint| Waypoint {
