@@ -680,6 +680,9 @@ fn classify(
         .iter()
         .filter(|(_, d)| d.abs() < AHEAD_DEG)
         .collect();
+    if let Some(fork) = osrm_fork(g, from, to, language) {
+        return fork.map(|m| (ManeuverType::Fork, Some(m)));
+    }
     if !announced {
         if deviation.abs() < AHEAD_DEG {
             return None;
@@ -690,21 +693,6 @@ fn classify(
             ManeuverType::Turn
         };
         return Some((kind, Some(modifier)));
-    }
-    let to_ahead = deviation.abs() < AHEAD_DEG;
-    let road_goes_on = ahead.iter().any(|(o, _)| {
-        let other = names(g, *o, language);
-        *o != to && !requires_name_announced((&here.0, &here.1), (&other.0, &other.1))
-    });
-    if to_ahead && ahead.len() >= 2 && !road_goes_on {
-        let leftmost = ahead.iter().all(|(_, d)| *d <= deviation);
-        let rightmost = ahead.iter().all(|(_, d)| *d >= deviation);
-        let fork = match (leftmost, rightmost) {
-            (true, false) => slight_or(modifier, Modifier::SlightLeft),
-            (false, true) => slight_or(modifier, Modifier::SlightRight),
-            _ => Modifier::Straight,
-        };
-        return Some((ManeuverType::Fork, Some(fork)));
     }
     if let Some(side) = end_of_road(g, from, to) {
         return Some((ManeuverType::EndOfRoad, Some(side)));
@@ -841,6 +829,140 @@ fn merge_side(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
     })
 }
 
+/// OSRM's NARROW_TURN_ANGLE and GROUP_ANGLE (osrm-backend 5.2x), for forks.
+const FORK_NARROW_DEG: f64 = 40.0;
+const FORK_GROUP_DEG: f64 = 60.0;
+
+/// OSRM's `findFork` at the head of `from`, when no road there is obvious by its name:
+/// two or three roads close to straight on, well apart from the rest, none clearly
+/// straighter than its neighbour. `None` when there is no fork or `to` is not in it;
+/// `Some(None)` when `to` is the fork's main road beside a service road (OSRM
+/// suppresses it); `Some(Some(modifier))` for a fork step.
+fn osrm_fork(
+    g: &RoadGraph,
+    from: u32,
+    to: u32,
+    language: Option<&str>,
+) -> Option<Option<Modifier>> {
+    let node = g.edge_head[from as usize];
+    let back = g.edge_reverse[from as usize];
+    let arrive = osrm_arriving_bearing(g, from);
+    // Deviation from straight on, + left, of every road but the one arrived on.
+    let mut roads: Vec<(u32, f64, bool)> = roads_at(g, from)
+        .into_iter()
+        .map(|(e, b)| {
+            let leaves = g.edge_tail[e as usize] == node && e != back;
+            let allowed = leaves && g.turn_allowed(from, e);
+            (e, (arrive - b + 540.0).rem_euclid(360.0) - 180.0, allowed)
+        })
+        .collect();
+    if roads.len() < 2 {
+        return None;
+    }
+    roads.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let here = names(g, from, language);
+    let same_name = |e: u32| {
+        let other = names(g, e, language);
+        !here.0.is_empty() && !requires_name_announced((&here.0, &here.1), (&other.0, &other.1))
+    };
+    // findObviousTurn's first test: the road on with our name, distinctly straighter
+    // than every other road.
+    if let Some(&(c, cd, _)) = roads
+        .iter()
+        .filter(|(e, _, allowed)| *allowed && same_name(*e))
+        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    {
+        let cd = cd.abs();
+        let distinct = roads.iter().filter(|(e, _, _)| *e != c).all(|&(_, rd, _)| {
+            let rd = rd.abs();
+            rd > 2.0 * cd && rd - cd > 12.5
+        });
+        if distinct {
+            return None;
+        }
+    }
+    let dev = |i: usize| roads[i].1.abs();
+    let gap = |i: usize, j: usize| (roads[i].1 - roads[j].1).abs();
+    let s = (0..roads.len()).min_by(|&a, &b| dev(a).total_cmp(&dev(b)))?;
+    if dev(s) > FORK_NARROW_DEG {
+        return None;
+    }
+    let outermost = |r1: usize, r2: usize| {
+        dev(r2) > FORK_NARROW_DEG && (gap(r1, r2) > FORK_NARROW_DEG || dev(r1) > FORK_GROUP_DEG)
+    };
+    let mut right = 0;
+    for i in (1..=s).rev() {
+        if outermost(i, i - 1) {
+            right = i;
+            break;
+        }
+    }
+    let mut left = roads.len() - 1;
+    for i in s..roads.len() - 1 {
+        if outermost(i, i + 1) {
+            left = i;
+            break;
+        }
+    }
+    if right >= left || left - right >= 3 {
+        return None;
+    }
+    // The roads beside the fork (or the road arrived on, behind) lie a group apart.
+    let beyond_right = if right > 0 {
+        roads[right - 1].1
+    } else {
+        -180.0
+    };
+    let beyond_left = if left + 1 < roads.len() {
+        roads[left + 1].1
+    } else {
+        180.0
+    };
+    if (roads[right].1 - beyond_right).abs() < FORK_GROUP_DEG
+        || (beyond_left - roads[left].1).abs() < FORK_GROUP_DEG
+    {
+        return None;
+    }
+    let obvious_of_two = |a: usize, b: usize| {
+        (same_name(roads[a].0) && dev(a) < 1e-6)
+            || (dev(b) / dev(a).max(1e-9) > 1.4 && (dev(b) - dev(a)).abs() > 25.0)
+    };
+    let group = right..=left;
+    if group
+        .clone()
+        .zip(group.clone().skip(1))
+        .any(|(a, b)| obvious_of_two(a, b) || obvious_of_two(b, a))
+    {
+        return None;
+    }
+    let link = is_link(g.edge_class[roads[right].0 as usize]);
+    if group
+        .clone()
+        .any(|i| !roads[i].2 || is_link(g.edge_class[roads[i].0 as usize]) != link)
+    {
+        return None;
+    }
+    let at = group.clone().find(|&i| roads[i].0 == to)?;
+    let low = |i: usize| g.edge_class[roads[i].0 as usize] == RoadClass::Service;
+    if left - right == 1 && low(right) != low(left) {
+        // A service road beside the road on: the road on needs no word, the service road
+        // is a turn.
+        return if low(at) { None } else { Some(None) };
+    }
+    Some(Some(if at == left {
+        Modifier::SlightLeft
+    } else if at == right {
+        Modifier::SlightRight
+    } else {
+        Modifier::Straight
+    }))
+}
+
+/// OSRM 5.2x's `isEndOfRoad`: the two roads lie within its NARROW_TURN_ANGLE (40°) of
+/// right and left, more than 80° apart.
+const END_OF_ROAD_TOLERANCE_DEG: f64 = 40.0;
+const END_OF_ROAD_MIN_SPREAD_DEG: f64 = 80.0;
+
 /// OSRM's end of road: a T, where the road arrived on meets one road that goes off to
 /// both sides (the two others about 90° right and left, well apart); `None` elsewhere.
 fn end_of_road(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
@@ -854,14 +976,14 @@ fn end_of_road(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
     let (mut right, mut left) = (None, None);
     for &(o, b) in &roads {
         let d = dev(b);
-        if (d + 90.0).abs() < NARROW_TURN_DEG {
+        if (d + 90.0).abs() < END_OF_ROAD_TOLERANCE_DEG {
             right = Some((o, d));
-        } else if (d - 90.0).abs() < NARROW_TURN_DEG {
+        } else if (d - 90.0).abs() < END_OF_ROAD_TOLERANCE_DEG {
             left = Some((o, d));
         }
     }
     let ((r, dr), (l, dl)) = (right?, left?);
-    if (dl - dr).abs() <= 2.0 * NARROW_TURN_DEG {
+    if (dl - dr).abs() <= END_OF_ROAD_MIN_SPREAD_DEG {
         return None;
     }
     if r == to {
@@ -870,14 +992,6 @@ fn end_of_road(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
         Some(Modifier::Left)
     } else {
         None
-    }
-}
-
-/// A fork keeps a bend's own modifier when sharper than slight.
-fn slight_or(modifier: Modifier, slight: Modifier) -> Modifier {
-    match modifier {
-        Modifier::Straight => slight,
-        other => other,
     }
 }
 
@@ -1090,8 +1204,26 @@ pub fn leg_steps(
         elongate(previous, tail);
         previous.intersections.truncate(intersections);
     }
-    let mut steps = suppress_short_name_segments(steps);
+    let mut steps = suppress_short_name_segments(end_of_road_after_a_short_road(steps));
     steps.push(arrive_step(g, edges, &pieces, to, request));
+    steps
+}
+
+/// OSRM's MIN_END_OF_ROAD_INTERSECTIONS: the road arrived on must have passed this
+/// many intersections (its own start included) for its end to be an `end of road`.
+const MIN_END_OF_ROAD_INTERSECTIONS: usize = 2;
+
+/// An `end of road` reached along a road that passed fewer than
+/// [`MIN_END_OF_ROAD_INTERSECTIONS`] intersections is a `turn` (OSRM's
+/// `buildIntersections`): a short stub ending at a T is no road that ends.
+fn end_of_road_after_a_short_road(mut steps: Vec<RouteStep>) -> Vec<RouteStep> {
+    for i in 1..steps.len() {
+        if steps[i].maneuver.kind == ManeuverType::EndOfRoad
+            && steps[i - 1].intersections.len() < MIN_END_OF_ROAD_INTERSECTIONS
+        {
+            steps[i].maneuver.kind = ManeuverType::Turn;
+        }
+    }
     steps
 }
 
