@@ -684,7 +684,9 @@ fn classify(
         return fork.map(|m| (ManeuverType::Fork, Some(m)));
     }
     if !announced {
-        if deviation.abs() < AHEAD_DEG {
+        // OSRM suppresses the obvious road (getInstructionForObvious on one name) and
+        // announces any other, even straight on where no road is obvious.
+        if obvious_road(g, from, &roads_around(g, from), language) == Some(to) {
             return None;
         }
         let kind = if same_named_road {
@@ -829,6 +831,24 @@ fn merge_side(g: &RoadGraph, from: u32, to: u32) -> Option<Modifier> {
     })
 }
 
+/// Every road at the head of `from` but the one arrived on, as (edge, deviation from
+/// straight on + left, enterable from `from`), from right to left.
+fn roads_around(g: &RoadGraph, from: u32) -> Vec<(u32, f64, bool)> {
+    let node = g.edge_head[from as usize];
+    let back = g.edge_reverse[from as usize];
+    let arrive = osrm_arriving_bearing(g, from);
+    let mut roads: Vec<(u32, f64, bool)> = roads_at(g, from)
+        .into_iter()
+        .map(|(e, b)| {
+            let leaves = g.edge_tail[e as usize] == node && e != back;
+            let allowed = leaves && g.turn_allowed(from, e);
+            (e, (arrive - b + 540.0).rem_euclid(360.0) - 180.0, allowed)
+        })
+        .collect();
+    roads.sort_by(|a, b| a.1.total_cmp(&b.1));
+    roads
+}
+
 /// OSRM's NARROW_TURN_ANGLE and GROUP_ANGLE (osrm-backend 5.2x), for forks.
 const FORK_NARROW_DEG: f64 = 40.0;
 const FORK_GROUP_DEG: f64 = 60.0;
@@ -844,42 +864,17 @@ fn osrm_fork(
     to: u32,
     language: Option<&str>,
 ) -> Option<Option<Modifier>> {
-    let node = g.edge_head[from as usize];
-    let back = g.edge_reverse[from as usize];
-    let arrive = osrm_arriving_bearing(g, from);
-    // Deviation from straight on, + left, of every road but the one arrived on.
-    let mut roads: Vec<(u32, f64, bool)> = roads_at(g, from)
-        .into_iter()
-        .map(|(e, b)| {
-            let leaves = g.edge_tail[e as usize] == node && e != back;
-            let allowed = leaves && g.turn_allowed(from, e);
-            (e, (arrive - b + 540.0).rem_euclid(360.0) - 180.0, allowed)
-        })
-        .collect();
+    let roads = roads_around(g, from);
     if roads.len() < 2 {
         return None;
     }
-    roads.sort_by(|a, b| a.1.total_cmp(&b.1));
     let here = names(g, from, language);
     let same_name = |e: u32| {
         let other = names(g, e, language);
         !here.0.is_empty() && !requires_name_announced((&here.0, &here.1), (&other.0, &other.1))
     };
-    // findObviousTurn's first test: the road on with our name, distinctly straighter
-    // than every other road.
-    if let Some(&(c, cd, _)) = roads
-        .iter()
-        .filter(|(e, _, allowed)| *allowed && same_name(*e))
-        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-    {
-        let cd = cd.abs();
-        let distinct = roads.iter().filter(|(e, _, _)| *e != c).all(|&(_, rd, _)| {
-            let rd = rd.abs();
-            rd > 2.0 * cd && rd - cd > 12.5
-        });
-        if distinct {
-            return None;
-        }
+    if obvious_road(g, from, &roads, language).is_some() {
+        return None;
     }
     let dev = |i: usize| roads[i].1.abs();
     let gap = |i: usize, j: usize| (roads[i].1 - roads[j].1).abs();
@@ -956,6 +951,117 @@ fn osrm_fork(
     } else {
         Modifier::Straight
     }))
+}
+
+/// OSRM's road priority (`RoadPriorityClass`) and its groups, for obviousness by class.
+fn priority_group(class: RoadClass) -> u8 {
+    match class {
+        RoadClass::Motorway | RoadClass::MotorwayLink => 0,
+        RoadClass::Trunk | RoadClass::TrunkLink => 1,
+        RoadClass::Primary
+        | RoadClass::PrimaryLink
+        | RoadClass::Secondary
+        | RoadClass::SecondaryLink
+        | RoadClass::Tertiary
+        | RoadClass::TertiaryLink => 2,
+        RoadClass::Residential | RoadClass::LivingStreet | RoadClass::Service => 3,
+        RoadClass::Unclassified => 4,
+        RoadClass::Ferry => 7,
+    }
+}
+
+/// OSRM's `strictlyLess`: `l` is a lesser road than `r` (a service road below any other,
+/// else by priority group).
+fn strictly_less(l: RoadClass, r: RoadClass) -> bool {
+    let low = |c: RoadClass| c == RoadClass::Service;
+    match (low(l), low(r)) {
+        (false, true) => false,
+        (true, false) => true,
+        _ => priority_group(l) > priority_group(r),
+    }
+}
+
+/// OSRM's `isLinkTo`: `link` is the link road of `road`'s class.
+fn is_link_to(link: RoadClass, road: RoadClass) -> bool {
+    matches!(
+        (link, road),
+        (RoadClass::MotorwayLink, RoadClass::Motorway)
+            | (RoadClass::TrunkLink, RoadClass::Trunk)
+            | (RoadClass::PrimaryLink, RoadClass::Primary)
+            | (RoadClass::SecondaryLink, RoadClass::Secondary)
+            | (RoadClass::TertiaryLink, RoadClass::Tertiary)
+    )
+}
+
+/// OSRM's `findObviousTurn`, in its main tests: among `roads` (edge, deviation + left,
+/// enterable) at the head of `from`, the road one follows without being told — the one
+/// nearest straight on that carries our name, else the nearest of no lesser class, else
+/// the nearest of all when not sharp — provided it is distinct from every other road
+/// (`IsDistinct`: the others deviate more than twice as much and 12.5° more, or cannot
+/// be entered, or are of a lesser class than both).
+fn obvious_road(
+    g: &RoadGraph,
+    from: u32,
+    roads: &[(u32, f64, bool)],
+    language: Option<&str>,
+) -> Option<u32> {
+    let class = |e: u32| g.edge_class[e as usize];
+    let via = class(from);
+    let here = names(g, from, language);
+    let distinct = |c: usize| {
+        let (ce, cd, _) = roads[c];
+        let cd = cd.abs();
+        roads
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != c)
+            .all(|(_, &(re, rd, allowed))| {
+                let rd = rd.abs();
+                let apart = rd > 2.0 * cd && rd - cd > 12.5;
+                let lesser = strictly_less(class(re), via) && strictly_less(class(re), class(ce));
+                if cd < 60.0 {
+                    (cd < 40.0 && !allowed) || apart || lesser
+                } else {
+                    rd > 2.0 * cd || lesser
+                }
+            })
+    };
+    let nearest = |keep: &dyn Fn(u32) -> bool| {
+        (0..roads.len())
+            .filter(|&i| roads[i].2 && keep(roads[i].0))
+            .min_by(|&a, &b| roads[a].1.abs().total_cmp(&roads[b].1.abs()))
+    };
+    if !here.0.is_empty() {
+        let same_name = |e: u32| {
+            let other = names(g, e, language);
+            !other.0.is_empty()
+                && !requires_name_announced((&here.0, &here.1), (&other.0, &other.1))
+                && !strictly_less(class(e), via)
+                && !is_link_to(class(e), via)
+        };
+        if let Some(c) = nearest(&same_name)
+            && distinct(c)
+        {
+            return Some(roads[c].0);
+        }
+    }
+    let of_class = |e: u32| !strictly_less(class(e), via) && !is_link_to(class(e), via);
+    let s = nearest(&of_class);
+    if let Some(c) = s
+        && distinct(c)
+    {
+        return Some(roads[c].0);
+    }
+    let v = nearest(&|_| true)?;
+    let non_sharp = roads.iter().filter(|r| r.1.abs() <= 90.0).count() == 1;
+    if Some(v) != s
+        && (roads[v].1.abs() <= 60.0 || (roads[v].1.abs() <= 90.0 && non_sharp))
+        && class(roads[v].0) != RoadClass::Service
+        && distinct(v)
+    {
+        return Some(roads[v].0);
+    }
+    None
 }
 
 /// OSRM 5.2x's `isEndOfRoad`: the two roads lie within its NARROW_TURN_ANGLE (40°) of
