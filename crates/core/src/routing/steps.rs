@@ -22,9 +22,6 @@ use crate::graph::{NO_EDGE, RoadClass, RoadGraph, edge_flags};
 
 /// How far from a node the bearing of a road is measured.
 const BEARING_LOOK_M: f64 = 10.0;
-/// Deviation from straight on within which a road counts as going on ahead (for forks,
-/// ends of roads and staying on a road that bends at a junction).
-const AHEAD_DEG: f64 = 45.0;
 /// A roundabout whose ring has a larger radius is announced as a `rotary` (OSRM's
 /// threshold).
 const ROTARY_MIN_RADIUS_M: f64 = 15.0;
@@ -676,10 +673,6 @@ fn classify(
     if options.len() <= 1 {
         return announced.then(|| obvious_name_change(g, from, to, deviation, modifier, language));
     }
-    let ahead: Vec<&(u32, f64)> = options
-        .iter()
-        .filter(|(_, d)| d.abs() < AHEAD_DEG)
-        .collect();
     if let Some(fork) = osrm_fork(g, from, to, language) {
         return fork.map(|m| (ManeuverType::Fork, Some(m)));
     }
@@ -694,12 +687,19 @@ fn classify(
         } else {
             ManeuverType::Turn
         };
-        return Some((kind, Some(modifier)));
+        let obvious = obvious_road(g, from, &roads_around(g, from), language);
+        return Some((
+            kind,
+            Some(beside_the_obvious(g, from, to, obvious, modifier)),
+        ));
     }
-    if let Some(side) = end_of_road(g, from, to) {
+    let obvious = obvious_road(g, from, &roads_around(g, from), language);
+    if obvious.is_none()
+        && let Some(side) = end_of_road(g, from, to)
+    {
         return Some((ManeuverType::EndOfRoad, Some(side)));
     }
-    if modifier == Modifier::Straight && ahead.len() == 1 {
+    if obvious == Some(to) {
         if here.0.is_empty() && here.1.is_empty() {
             // Off an unnamed road (a roundabout's exit, a link) where other roads could be
             // taken, OSRM announces a `turn`, measured on malta: 49 of 60 such maneuvers.
@@ -709,7 +709,37 @@ fn classify(
             g, from, to, deviation, modifier, language,
         ));
     }
-    Some((ManeuverType::Turn, Some(modifier)))
+    Some((
+        ManeuverType::Turn,
+        Some(beside_the_obvious(g, from, to, obvious, modifier)),
+    ))
+}
+
+/// OSRM's three-way rule for the road that is not the obvious one: when both read
+/// `straight`, the other one is `slight left` or `slight right` of it.
+fn beside_the_obvious(
+    g: &RoadGraph,
+    from: u32,
+    to: u32,
+    obvious: Option<u32>,
+    modifier: Modifier,
+) -> Modifier {
+    let Some(o) = obvious.filter(|&o| o != to) else {
+        return modifier;
+    };
+    let roads = roads_around(g, from);
+    if roads.len() != 2 || modifier != Modifier::Straight {
+        return modifier;
+    }
+    let dev = |e: u32| roads.iter().find(|r| r.0 == e).map_or(0.0, |r| r.1);
+    if Modifier::from_deviation(dev(o)) != Modifier::Straight {
+        return modifier;
+    }
+    if dev(to) > dev(o) {
+        Modifier::SlightLeft
+    } else {
+        Modifier::SlightRight
+    }
 }
 
 /// Every road at the head of `from` except `from` itself, as (edge, bearing away from the
