@@ -37,7 +37,9 @@ const THROUGH_STREET_MIN_DEG: f64 = 155.0;
 /// A narrow obvious turn onto a through street reads `straight` when the road goes on
 /// at least this far (OSRM: twice its MAX_COLLAPSE_DISTANCE of 30 m).
 const OBVIOUS_STRAIGHT_MIN_M: f64 = 60.0;
-/// A last step shorter than this before the arrival is folded into the one before.
+/// A last step shorter than this before the arrival is folded into the one before; a
+/// leg's first or last edge driven for less than this is no road of its own (OSRM's
+/// `trimShortSegments`: a waypoint on a node starts or ends on the road beyond it).
 const MIN_LAST_STEP_M: f64 = 1.0;
 /// A destination this close to its snapped point has no side.
 const ARRIVE_SIDE_MIN_M: f64 = 1.0;
@@ -1196,8 +1198,14 @@ pub fn leg_steps(
         .driven_fractions()
         .map(|(e, a, b)| f64::from(g.edge_length_m[e as usize]) * (b - a))
         .collect();
+    // A waypoint snapped onto a node leaves a piece of next to nothing of the edge beyond
+    // it: the leg departs on (or arrives along) the road after (before) that piece.
+    let lead = usize::from(edges.len() > 1 && lengths[0] < MIN_LAST_STEP_M);
+    let tail =
+        usize::from(edges.len() > 1 + lead && lengths[edges.len() - 1] < MIN_LAST_STEP_M);
+    let driven = edges.len() - tail;
     // Where steps start: (edge index, maneuver); the depart first.
-    let first_shape = &pieces[0];
+    let first_shape = &pieces[lead];
     let mut starts: Vec<(usize, Maneuver)> = vec![(
         0,
         Maneuver {
@@ -1210,8 +1218,8 @@ pub fn leg_steps(
         },
     )];
     let mut exits_passed = 0u32;
-    let mut in_roundabout = is_roundabout(g, edges[0]);
-    for i in 1..edges.len() {
+    let mut in_roundabout = is_roundabout(g, edges[lead]);
+    for i in 1 + lead..driven {
         let (a, b) = (edges[i - 1], edges[i]);
         if in_roundabout && has_exit(g, a) {
             exits_passed += 1;
@@ -1271,10 +1279,10 @@ pub fn leg_steps(
         if geometry.len() < 2 {
             geometry = vec![maneuver.location; 2];
         }
-        let e = edges[*first];
+        let e = edges[(*first).max(lead)];
         // A ring's entry is named after the road it is left by, as OSRM names it.
         let named = if maneuver.kind.enters_ring() {
-            edges[*first..]
+            edges[(*first).max(lead)..]
                 .iter()
                 .copied()
                 .find(|&x| !is_roundabout(g, x))
@@ -1294,7 +1302,7 @@ pub fn leg_steps(
                 lanes: Vec::new(),
             });
         }
-        for i in (*first).max(1)..end {
+        for i in (*first).max(1 + lead)..end.min(driven) {
             let (a, b) = (edges[i - 1], edges[i]);
             let mut x = intersection_at(g, a, Some(b));
             let is_maneuver = i == *first;
@@ -1341,7 +1349,7 @@ pub fn leg_steps(
         previous.intersections.truncate(intersections);
     }
     let mut steps = suppress_short_name_segments(end_of_road_after_a_short_road(steps));
-    steps.push(arrive_step(g, edges, &pieces, to, request));
+    steps.push(arrive_step(g, &edges[..driven], &pieces[..driven], to, request));
     steps
 }
 
