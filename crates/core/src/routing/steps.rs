@@ -636,6 +636,9 @@ fn classify(
         }
         _ => return None,
     }
+    if let Some(instruction) = motorway_junction(g, from, to, language) {
+        return instruction;
+    }
     let (cf, ct) = (g.edge_class[from as usize], g.edge_class[to as usize]);
     let slight = if deviation >= 0.0 {
         Modifier::SlightLeft
@@ -714,6 +717,327 @@ fn classify(
     Some((
         ManeuverType::Turn,
         Some(beside_the_obvious(g, from, to, obvious, modifier)),
+    ))
+}
+
+/// A turn instruction as the rules give it: `None` where nothing is announced.
+type Instruction = Option<(ManeuverType, Option<Modifier>)>;
+
+/// OSRM's motorway and trunk roads (`IsMotorwayClass`).
+fn is_motorway_class(class: RoadClass) -> bool {
+    is_highway(class)
+}
+
+/// OSRM's ramps (`IsRampClass`): the links of motorways and trunks. Inside its motorway
+/// handler any link counts as one (`or_any_link`), except where it decides whether the
+/// handler applies to a junction entered from a ramp.
+fn is_ramp_class(class: RoadClass, or_any_link: bool) -> bool {
+    matches!(class, RoadClass::MotorwayLink | RoadClass::TrunkLink)
+        || (or_any_link && is_link(class))
+}
+
+/// OSRM's deviation limit for the roads of a motorway junction: every road one may take
+/// lies within it of straight on (a merge or a split, not a crossing).
+const MOTORWAY_JUNCTION_MAX_DEG: f64 = 60.0;
+/// A road leaving a motorway more than this off straight is a plain `right` or `left`
+/// off-ramp, not a `slight` one (OSRM: angles 145° and 215°).
+const MOTORWAY_EXIT_SLIGHT_MAX_DEG: f64 = 35.0;
+/// Merging from a ramp onto a road more than this off straight takes the direction of
+/// the angle (OSRM: twice its NARROW_TURN_ANGLE of 40°).
+const RAMP_MERGE_SLIGHT_MAX_DEG: f64 = 80.0;
+/// OSRM's FUZZY_ANGLE_DIFFERENCE: within it of straight a fallback turn reads `straight`.
+const FUZZY_DEG: f64 = 25.0;
+/// OSRM's MAXIMAL_ALLOWED_NO_TURN_DEVIATION: the middle road of a three-way split this
+/// close to straight on, on the same road, needs no word.
+const NO_TURN_DEG: f64 = 3.0;
+
+/// OSRM's `MotorwayHandler`: at a junction of motorways, trunks and their ramps only,
+/// where every road one may take lies close to straight on, the instruction for `to`;
+/// `None` where the junction is no such junction (the ordinary rules decide).
+fn motorway_junction(
+    g: &RoadGraph,
+    from: u32,
+    to: u32,
+    language: Option<&str>,
+) -> Option<Instruction> {
+    let class = |e: u32| g.edge_class[e as usize];
+    let from_motorway = is_motorway_class(class(from));
+    if !from_motorway && !is_ramp_class(class(from), false) {
+        return None;
+    }
+    let roads = roads_around(g, from);
+    let mut has_motorway = false;
+    for &(e, deviation, allowed) in &roads {
+        if allowed && deviation.abs() > MOTORWAY_JUNCTION_MAX_DEG {
+            return None;
+        }
+        if is_motorway_class(class(e)) {
+            has_motorway |= allowed;
+        } else if !is_ramp_class(class(e), from_motorway) {
+            return None;
+        }
+    }
+    if !has_motorway && !from_motorway {
+        return None;
+    }
+    let at = roads.iter().position(|r| r.0 == to)?;
+    let instruction = if from_motorway {
+        from_motorway_instruction(g, from, &roads, at, language)
+    } else {
+        from_ramp_instruction(g, from, &roads, at, language)
+    };
+    Some(instruction.map(|(kind, modifier)| {
+        let kind = if from_motorway && kind == ManeuverType::OnRamp {
+            ManeuverType::OffRamp
+        } else {
+            kind
+        };
+        (kind, modifier)
+    }))
+}
+
+/// OSRM's `assignFork` for roads that are not service roads: the left one `fork slight
+/// left`, the right one `fork slight right`, a middle one `fork straight` unless it goes
+/// straight on along the same road.
+fn fork_of(
+    g: &RoadGraph,
+    from: u32,
+    roads: &[(u32, f64, bool)],
+    members: &[usize],
+    at: usize,
+    language: Option<&str>,
+) -> Instruction {
+    let position = members.iter().position(|&m| m == at)?;
+    let modifier = if position == 0 {
+        Modifier::SlightRight
+    } else if position + 1 == members.len() {
+        Modifier::SlightLeft
+    } else {
+        let (e, deviation, _) = roads[at];
+        let here = names(g, from, language);
+        let there = names(g, e, language);
+        if deviation.abs() < NO_TURN_DEG
+            && g.edge_class[e as usize] == g.edge_class[from as usize]
+            && !requires_name_announced((&here.0, &here.1), (&there.0, &there.1))
+        {
+            return None;
+        }
+        Modifier::Straight
+    };
+    Some((ManeuverType::Fork, Some(modifier)))
+}
+
+/// OSRM's motorway `fallback`: a merge onto each motorway (towards it), a turn onto each
+/// ramp.
+fn motorway_fallback(g: &RoadGraph, roads: &[(u32, f64, bool)], at: usize) -> Instruction {
+    let (e, deviation, allowed) = roads[at];
+    if !allowed {
+        return None;
+    }
+    if is_motorway_class(g.edge_class[e as usize]) {
+        let side = if deviation < 0.0 {
+            Modifier::SlightLeft
+        } else {
+            Modifier::SlightRight
+        };
+        return Some((ManeuverType::Merge, Some(side)));
+    }
+    let modifier = if deviation.abs() < FUZZY_DEG {
+        Modifier::Straight
+    } else if deviation > 0.0 {
+        Modifier::SlightLeft
+    } else {
+        Modifier::SlightRight
+    };
+    Some((ManeuverType::Turn, Some(modifier)))
+}
+
+/// OSRM's `MotorwayHandler::fromMotorway`: the road that carries the motorway on is
+/// silent (or a new name, or a merge onto another); ramps off it are off-ramps; a split
+/// into motorways is a fork.
+fn from_motorway_instruction(
+    g: &RoadGraph,
+    from: u32,
+    roads: &[(u32, f64, bool)],
+    at: usize,
+    language: Option<&str>,
+) -> Instruction {
+    let class = |e: u32| g.edge_class[e as usize];
+    let here = names(g, from, language);
+    let named = |n: &(String, String)| !n.0.is_empty() || !n.1.is_empty();
+    let carries_on = |e: u32| {
+        let there = names(g, e, language);
+        named(&here)
+            && named(&there)
+            && !requires_name_announced((&here.0, &here.1), (&there.0, &there.1))
+    };
+    let continuing = roads
+        .iter()
+        .position(|&(e, _, allowed)| allowed && is_motorway_class(class(e)) && carries_on(e))
+        .or_else(|| {
+            (0..roads.len())
+                .filter(|&i| is_motorway_class(class(roads[i].0)))
+                .min_by(|&a, &b| roads[a].1.abs().total_cmp(&roads[b].1.abs()))
+        });
+    let allowed: Vec<usize> = (0..roads.len()).filter(|&i| roads[i].2).collect();
+    let Some(continuing) = continuing else {
+        // The motorway ends: into one ramp silently, into two or three a fork.
+        return match roads.len() {
+            1 => None,
+            2 if allowed.len() == 2 => fork_of(g, from, roads, &allowed, at, language),
+            2 => None,
+            3 if class(roads[0].0) == class(roads[1].0)
+                && class(roads[1].0) == class(roads[2].0) =>
+            {
+                fork_of(g, from, roads, &allowed, at, language)
+            }
+            _ => motorway_fallback(g, roads, at),
+        };
+    };
+    let motorways: Vec<usize> = allowed
+        .iter()
+        .copied()
+        .filter(|&i| is_motorway_class(class(roads[i].0)))
+        .collect();
+    if !roads[at].2 || motorways.is_empty() {
+        return None;
+    }
+    if motorways.len() == 1 || motorways.len() != allowed.len() {
+        let through = is_through_street(g, from, roads[0].0, language);
+        if roads.len() == 1 || at == continuing {
+            return obvious_instruction(g, from, roads[at].0, through, language);
+        }
+        let (e, deviation, _) = roads[at];
+        let kind = if is_ramp_class(class(e), true) {
+            ManeuverType::OffRamp
+        } else {
+            ManeuverType::Turn
+        };
+        let wide = deviation.abs() > MOTORWAY_EXIT_SLIGHT_MAX_DEG;
+        let modifier = match (deviation < roads[continuing].1, wide) {
+            (true, true) => Modifier::Right,
+            (true, false) => Modifier::SlightRight,
+            (false, true) => Modifier::Left,
+            (false, false) => Modifier::SlightLeft,
+        };
+        return Some((kind, Some(modifier)));
+    }
+    if motorways.len() <= 3 {
+        return fork_of(g, from, roads, &motorways, at, language);
+    }
+    motorway_fallback(g, roads, at)
+}
+
+/// OSRM's `MotorwayHandler::fromRamp`: a ramp joining a motorway merges onto it when the
+/// motorway passes by under one name; a ramp that splits forks.
+fn from_ramp_instruction(
+    g: &RoadGraph,
+    from: u32,
+    roads: &[(u32, f64, bool)],
+    at: usize,
+    language: Option<&str>,
+) -> Instruction {
+    let class = |e: u32| g.edge_class[e as usize];
+    let allowed: Vec<usize> = (0..roads.len()).filter(|&i| roads[i].2).collect();
+    match (roads.len(), allowed.len()) {
+        (1, 1) => {
+            let through = is_through_street(g, from, roads[0].0, language);
+            obvious_instruction(g, from, roads[0].0, through, language)
+        }
+        (2, 1) => {
+            let (first, second) = (
+                names(g, roads[0].0, language),
+                names(g, roads[1].0, language),
+            );
+            let one_road = !first.0.is_empty()
+                && !second.0.is_empty()
+                && !requires_name_announced((&second.0, &second.1), (&first.0, &first.1));
+            let target = allowed[0];
+            if target != at {
+                return None;
+            }
+            let (e, deviation, _) = roads[target];
+            if is_motorway_class(class(e)) && one_road {
+                let modifier = if deviation.abs() >= RAMP_MERGE_SLIGHT_MAX_DEG {
+                    Modifier::from_deviation(deviation)
+                } else if target == 0 {
+                    Modifier::SlightLeft
+                } else {
+                    Modifier::SlightRight
+                };
+                return Some((ManeuverType::Merge, Some(modifier)));
+            }
+            let through = is_through_street(g, from, e, language);
+            obvious_instruction(g, from, e, through, language)
+        }
+        (2, 2) => {
+            let (right, left) = (class(roads[0].0), class(roads[1].0));
+            if is_motorway_class(right) && !is_motorway_class(left) {
+                // A ramp going on past a motorway's entry.
+                return Some(if at == 0 {
+                    (ManeuverType::Turn, Some(Modifier::SlightRight))
+                } else {
+                    (ManeuverType::Continue, Some(Modifier::SlightLeft))
+                });
+            }
+            fork_of(g, from, roads, &allowed, at, language)
+        }
+        (3, _) => {
+            // On- and off-ramp at a passing motorway: merging towards its carriageway.
+            let (e, deviation, allowed_here) = roads[at];
+            if !allowed_here {
+                return None;
+            }
+            if is_motorway_class(class(e)) {
+                let passed = roads[..at]
+                    .iter()
+                    .any(|&(o, _, allowed)| !allowed && is_motorway_class(class(o)));
+                let side = if passed {
+                    Modifier::SlightRight
+                } else {
+                    Modifier::SlightLeft
+                };
+                return Some((ManeuverType::Merge, Some(side)));
+            }
+            Some((
+                ManeuverType::OffRamp,
+                Some(Modifier::from_deviation(deviation)),
+            ))
+        }
+        _ => motorway_fallback(g, roads, at),
+    }
+}
+
+/// OSRM's `getInstructionForObvious` for the road one takes without a choice to make:
+/// onto a ramp an `on ramp`; where the name goes on, nothing; where it changes, a `new
+/// name`, or onto a road running on through the node (`through`) a `merge` (motorways) or
+/// a `turn` (OSRM's NoTurn and Suppressed alike say nothing here).
+fn obvious_instruction(
+    g: &RoadGraph,
+    from: u32,
+    to: u32,
+    through: bool,
+    language: Option<&str>,
+) -> Instruction {
+    let deviation = osrm_deviation(g, from, to);
+    let modifier = Modifier::from_deviation(deviation);
+    let (cf, ct) = (g.edge_class[from as usize], g.edge_class[to as usize]);
+    if !is_ramp_class(cf, false) && is_ramp_class(ct, false) {
+        return Some((ManeuverType::OnRamp, Some(modifier)));
+    }
+    if to == g.edge_reverse[from as usize] {
+        return Some((ManeuverType::Continue, Some(Modifier::Uturn)));
+    }
+    let here = names(g, from, language);
+    let there = names(g, to, language);
+    if !requires_name_announced((&here.0, &here.1), (&there.0, &there.1)) {
+        return None;
+    }
+    if through && is_ramp_class(cf, false) && is_ramp_class(ct, false) && !is_motorway_class(ct) {
+        return None;
+    }
+    Some(obvious_name_change_on(
+        g, from, to, through, deviation, modifier,
     ))
 }
 
@@ -819,10 +1143,23 @@ fn obvious_name_change(
     modifier: Modifier,
     language: Option<&str>,
 ) -> (ManeuverType, Option<Modifier>) {
-    if !is_through_street(g, from, to, language) {
+    let through = is_through_street(g, from, to, language);
+    obvious_name_change_on(g, from, to, through, deviation, modifier)
+}
+
+/// [`obvious_name_change`] with OSRM's through-street test already made (`through`).
+fn obvious_name_change_on(
+    g: &RoadGraph,
+    from: u32,
+    to: u32,
+    through: bool,
+    deviation: f64,
+    modifier: Modifier,
+) -> (ManeuverType, Option<Modifier>) {
+    if !through {
         return (ManeuverType::NewName, Some(modifier));
     }
-    if matches!(g.edge_class[to as usize], RoadClass::Motorway) {
+    if is_motorway_class(g.edge_class[to as usize]) {
         let side = merge_side(g, from, to).unwrap_or(if deviation < 0.0 {
             Modifier::SlightRight
         } else {
@@ -950,7 +1287,16 @@ fn osrm_fork(
     {
         return None;
     }
+    let class = |i: usize| g.edge_class[roads[i].0 as usize];
+    let by_class =
+        |a: usize, b: usize| obvious_by_road_class(g.edge_class[from as usize], class(a), class(b));
     let obvious_of_two = |a: usize, b: usize| {
+        if by_class(a, b) {
+            return true;
+        }
+        if by_class(b, a) {
+            return false;
+        }
         (same_name(roads[a].0) && dev(a) < 1e-6)
             || (dev(b) / dev(a).max(1e-9) > 1.4 && (dev(b) - dev(a)).abs() > 25.0)
     };
@@ -1025,75 +1371,327 @@ fn is_link_to(link: RoadClass, road: RoadClass) -> bool {
     )
 }
 
-/// OSRM's `findObviousTurn`, in its main tests: among `roads` (edge, deviation + left,
-/// enterable) at the head of `from`, the road one follows without being told — the one
-/// nearest straight on that carries our name, else the nearest of no lesser class, else
-/// the nearest of all when not sharp — provided it is distinct from every other road
-/// (`IsDistinct`: the others deviate more than twice as much and 12.5° more, or cannot
-/// be entered, or are of a lesser class than both).
+/// OSRM's road priority (`RoadPriorityClass`, as its car profile's `guidance.lua` assigns
+/// it): lower is more important.
+fn osrm_priority(class: RoadClass) -> u8 {
+    match class {
+        RoadClass::Motorway => 0,
+        RoadClass::MotorwayLink => 1,
+        RoadClass::Trunk => 2,
+        RoadClass::TrunkLink => 3,
+        RoadClass::Primary => 4,
+        RoadClass::PrimaryLink => 5,
+        RoadClass::Secondary => 6,
+        RoadClass::SecondaryLink => 7,
+        RoadClass::Tertiary => 8,
+        RoadClass::TertiaryLink => 9,
+        RoadClass::Residential => 10,
+        RoadClass::LivingStreet => 11,
+        RoadClass::Service => 12,
+        RoadClass::Unclassified => 15,
+        RoadClass::Ferry => 31,
+    }
+}
+
+/// OSRM's PRIORITY_DISTINCTION_FACTOR: a road whose priority number is this many times
+/// smaller than another's is the obvious one of the two.
+const PRIORITY_DISTINCTION_FACTOR: f64 = 1.75;
+
+/// OSRM's `obviousByRoadClass`: coming along `via`, `candidate` is obvious beside
+/// `compare` by class alone — far more important and the class we are on, or a real road
+/// beside a service road.
+fn obvious_by_road_class(via: RoadClass, candidate: RoadClass, compare: RoadClass) -> bool {
+    let low = |c: RoadClass| c == RoadClass::Service;
+    let high_priority = PRIORITY_DISTINCTION_FACTOR * f64::from(osrm_priority(candidate))
+        < f64::from(osrm_priority(compare));
+    (high_priority && via == candidate) || (!low(candidate) && !low(via) && low(compare))
+}
+
+/// OSRM's SECONDARY priority: a road below it is no main road.
+const MAIN_ROAD_MAX_PRIORITY: u8 = 6;
+/// OSRM's DISTINCTION_RATIO: another road is distinct when it turns this many times as much.
+const DISTINCTION_RATIO: f64 = 2.0;
+/// OSRM's GROUP_ANGLE and NARROW_TURN_ANGLE for obviousness.
+const GROUP_DEG: f64 = 60.0;
+const NARROW_DEG: f64 = 40.0;
+
+/// The roads at the head of `from` as OSRM's intersection holds them, for the tests of
+/// obviousness: the road arrived on first (turned round, at 180° off straight), then
+/// every other from right to left, with their bearings away from the node.
+struct Junction<'a> {
+    g: &'a RoadGraph,
+    from: u32,
+    /// (edge, deviation + left, enterable, bearing away from the node).
+    roads: Vec<(u32, f64, bool, f64)>,
+    language: Option<&'a str>,
+}
+
+impl<'a> Junction<'a> {
+    fn new(
+        g: &'a RoadGraph,
+        from: u32,
+        roads: &[(u32, f64, bool)],
+        language: Option<&'a str>,
+    ) -> Self {
+        let arrive = osrm_arriving_bearing(g, from);
+        let mut all = vec![(from, 180.0, false, (arrive + 180.0).rem_euclid(360.0))];
+        all.extend(
+            roads
+                .iter()
+                .map(|&(e, d, ok)| (e, d, ok, (arrive - d).rem_euclid(360.0))),
+        );
+        Junction {
+            g,
+            from,
+            roads: all,
+            language,
+        }
+    }
+
+    fn class(&self, e: u32) -> RoadClass {
+        self.g.edge_class[e as usize]
+    }
+
+    fn names(&self, e: u32) -> (String, String) {
+        names(self.g, e, self.language)
+    }
+
+    fn announced(&self, a: u32, b: u32) -> bool {
+        let (x, y) = (self.names(a), self.names(b));
+        x != y && requires_name_announced((&x.0, &x.1), (&y.0, &y.1))
+    }
+
+    fn unnamed(&self, e: u32) -> bool {
+        let n = self.names(e);
+        n.0.is_empty() && n.1.is_empty()
+    }
+
+    fn deviation(&self, i: usize) -> f64 {
+        self.roads[i].1.abs()
+    }
+
+    /// OSRM's `roadHasLowerClass` without lane counts (not kept): `compare` is the link
+    /// of both roads' class.
+    fn lower_class(&self, candidate: u32, compare: u32) -> bool {
+        let c = self.class(compare);
+        is_link_to(c, self.class(self.from)) && is_link_to(c, self.class(candidate))
+    }
+
+    /// OSRM's `IsDistinctTurn`: no other road at the node looks as likely as road `c`.
+    fn distinct(&self, c: usize) -> bool {
+        if self.deviation(c) < GROUP_DEG {
+            self.distinct_narrow(c)
+        } else {
+            self.distinct_wide(c)
+        }
+    }
+
+    /// OSRM's `IsDistinctNarrowTurn` (its lane and access rules left out: the graph keeps
+    /// neither lane counts nor access restrictions).
+    fn distinct_narrow(&self, c: usize) -> bool {
+        let via = self.from;
+        let cand = self.roads[c].0;
+        let cand_dev = self.deviation(c);
+        let prio = |e: u32| osrm_priority(self.class(e));
+        let ring = |e: u32| is_roundabout(self.g, e);
+        let no_name_change_to_candidate = !self.announced(via, cand);
+        let similar = |r: usize| {
+            let (e, _, allowed, bearing) = self.roads[r];
+            if r == c || r == 0 {
+                return false;
+            }
+            if cand_dev < NARROW_DEG && !allowed {
+                return false;
+            }
+            let cmp_dev = self.deviation(r);
+            let distinct = cmp_dev > DISTINCTION_RATIO * cand_dev
+                && (cmp_dev - cand_dev).abs() > FUZZY_DEG / 2.0;
+            let slightly_distinct = cmp_dev > 0.7 * DISTINCTION_RATIO * cand_dev;
+            if ring(via) == ring(cand) && ring(via) != ring(e) && cand_dev < cmp_dev {
+                return false;
+            }
+            let name_changes_to_compare = self.announced(via, e);
+            if (no_name_change_to_candidate || name_changes_to_compare) && distinct {
+                return false;
+            }
+            let reverse = (bearing + 180.0).rem_euclid(360.0);
+            let opposing = (0..self.roads.len())
+                .min_by(|&a, &b| {
+                    bearing_gap_deg(self.roads[a].3, reverse)
+                        .total_cmp(&bearing_gap_deg(self.roads[b].3, reverse))
+                })
+                .unwrap_or(0);
+            let four_or_more = self.roads.len() >= 4;
+            let same_from_opposing = !self.announced(self.roads[opposing].0, e);
+            let opposing_angle = bearing_gap_deg(
+                180.0 + self.roads[r].1,
+                if opposing == 0 {
+                    0.0
+                } else {
+                    180.0 + self.roads[opposing].1
+                },
+            );
+            let opposing_distinct = same_from_opposing || opposing_angle > 180.0 - NARROW_DEG;
+            if four_or_more && opposing_distinct && distinct {
+                return false;
+            }
+            if four_or_more
+                && no_name_change_to_candidate
+                && name_changes_to_compare
+                && slightly_distinct
+                && same_from_opposing
+                && opposing_angle > 180.0 - FUZZY_DEG
+            {
+                return false;
+            }
+            if !four_or_more
+                && no_name_change_to_candidate
+                && name_changes_to_compare
+                && distinct
+                && opposing_angle > 180.0 - GROUP_DEG
+            {
+                return false;
+            }
+            if prio(via) > MAIN_ROAD_MAX_PRIORITY && distinct {
+                return false;
+            }
+            let same_priority = prio(via) == prio(cand);
+            if same_priority
+                && no_name_change_to_candidate
+                && slightly_distinct
+                && (prio(cand) < prio(e) || prio(cand) > prio(e) + 4)
+            {
+                return false;
+            }
+            if self.lower_class(cand, e) {
+                return false;
+            }
+            if same_priority
+                && priority_group(self.class(via)) < priority_group(self.class(e))
+                && self.announced(cand, e)
+                && name_changes_to_compare
+            {
+                return false;
+            }
+            if same_priority && is_link(self.class(e)) {
+                return false;
+            }
+            true
+        };
+        !(0..self.roads.len()).any(similar)
+    }
+
+    /// OSRM's `IsDistinctWideTurn` (without its test on the bearings right at the node:
+    /// the graph keeps one bearing per road).
+    fn distinct_wide(&self, c: usize) -> bool {
+        let cand = self.roads[c].0;
+        let cand_dev = self.deviation(c);
+        !(1..self.roads.len()).any(|r| {
+            if r == c {
+                return false;
+            }
+            let e = self.roads[r].0;
+            let straight = Modifier::from_deviation(self.roads[r].1) == Modifier::Straight;
+            if !straight && self.lower_class(cand, e) {
+                return false;
+            }
+            self.deviation(r) <= DISTINCTION_RATIO * cand_dev
+        })
+    }
+
+    /// The road nearest straight on among those `keep` admits.
+    fn straightmost(&self, keep: impl Fn(usize) -> bool) -> Option<usize> {
+        (1..self.roads.len())
+            .filter(|&i| keep(i))
+            .min_by(|&a, &b| self.deviation(a).total_cmp(&self.deviation(b)))
+    }
+
+    /// OSRM's `findObviousTurn`.
+    fn obvious(&self) -> Option<usize> {
+        let n = self.roads.len();
+        if n <= 1 {
+            return None;
+        }
+        let ring = |e: u32| is_roundabout(self.g, e);
+        let valid = |i: usize| (ring(self.from) == ring(self.roads[i].0)).then_some(i);
+        if n == 2 {
+            return valid(1);
+        }
+        let via = self.from;
+        let cv = self.class(via);
+        let low = |e: u32| self.class(e) == RoadClass::Service;
+        let continues = |i: usize| {
+            let (e, _, allowed, _) = self.roads[i];
+            // A name to go on with (service roads may lack one), on both roads alike.
+            let named_or_low = |x: u32| !self.unnamed(x) || low(x);
+            allowed
+                && named_or_low(via)
+                && named_or_low(e)
+                && self.unnamed(via) == self.unnamed(e)
+                && !strictly_less(self.class(e), cv)
+                && !is_link_to(self.class(e), cv)
+                && !self.announced(via, e)
+        };
+        if let Some(c) = self.straightmost(continues)
+            && self.distinct(c)
+        {
+            return valid(c);
+        }
+        let of_class = |i: usize| {
+            let (e, _, allowed, _) = self.roads[i];
+            allowed && !strictly_less(self.class(e), cv) && !is_link_to(self.class(e), cv)
+        };
+        let st = self.straightmost(of_class);
+        if let Some(c) = st
+            && self.distinct(c)
+        {
+            return valid(c);
+        }
+        let sv = self.straightmost(|i| self.roads[i].2)?;
+        let non_sharp = (1..n).filter(|&i| self.deviation(i) <= 90.0).count();
+        let only_non_sharp = self.deviation(sv) <= 90.0 && non_sharp == 1;
+        if Some(sv) != st
+            && (self.deviation(sv) <= GROUP_DEG || only_non_sharp)
+            && !low(self.roads[sv].0)
+            && self.distinct(sv)
+        {
+            return valid(sv);
+        }
+        let enterable = (1..n).filter(|&i| self.roads[i].2).count();
+        if is_motorway_class(self.class(self.roads[sv].0))
+            && self.deviation(sv) <= GROUP_DEG
+            && enterable == 1
+        {
+            return valid(sv);
+        }
+        let here = self.names(via);
+        let all_same_name =
+            !self.unnamed(via) && (1..n).all(|i| self.names(self.roads[i].0) == here);
+        if n == 3
+            && all_same_name
+            && enterable == 1
+            && ((self.roads[1].1 + 90.0).abs() > NARROW_DEG
+                || (self.roads[2].1 - 90.0).abs() > NARROW_DEG)
+        {
+            return valid(sv);
+        }
+        None
+    }
+}
+
+/// OSRM's `findObviousTurn`: among `roads` (edge, deviation + left, enterable) at the
+/// head of `from`, the road one follows without being told — the one nearest straight
+/// on that carries our name, else the nearest of no lesser class, else the nearest of
+/// all when not sharp — provided no other road there looks as likely
+/// ([`Junction::distinct`], OSRM's `IsDistinctTurn`).
 fn obvious_road(
     g: &RoadGraph,
     from: u32,
     roads: &[(u32, f64, bool)],
     language: Option<&str>,
 ) -> Option<u32> {
-    let class = |e: u32| g.edge_class[e as usize];
-    let via = class(from);
-    let here = names(g, from, language);
-    let distinct = |c: usize| {
-        let (ce, cd, _) = roads[c];
-        let cd = cd.abs();
-        roads
-            .iter()
-            .enumerate()
-            .filter(|&(i, _)| i != c)
-            .all(|(_, &(re, rd, allowed))| {
-                let rd = rd.abs();
-                let apart = rd > 2.0 * cd && rd - cd > 12.5;
-                let lesser = strictly_less(class(re), via) && strictly_less(class(re), class(ce));
-                if cd < 60.0 {
-                    (cd < 40.0 && !allowed) || apart || lesser
-                } else {
-                    rd > 2.0 * cd || lesser
-                }
-            })
-    };
-    let nearest = |keep: &dyn Fn(u32) -> bool| {
-        (0..roads.len())
-            .filter(|&i| roads[i].2 && keep(roads[i].0))
-            .min_by(|&a, &b| roads[a].1.abs().total_cmp(&roads[b].1.abs()))
-    };
-    if !here.0.is_empty() {
-        let same_name = |e: u32| {
-            let other = names(g, e, language);
-            !other.0.is_empty()
-                && !requires_name_announced((&here.0, &here.1), (&other.0, &other.1))
-                && !strictly_less(class(e), via)
-                && !is_link_to(class(e), via)
-        };
-        if let Some(c) = nearest(&same_name)
-            && distinct(c)
-        {
-            return Some(roads[c].0);
-        }
-    }
-    let of_class = |e: u32| !strictly_less(class(e), via) && !is_link_to(class(e), via);
-    let s = nearest(&of_class);
-    if let Some(c) = s
-        && distinct(c)
-    {
-        return Some(roads[c].0);
-    }
-    let v = nearest(&|_| true)?;
-    let non_sharp = roads.iter().filter(|r| r.1.abs() <= 90.0).count() == 1;
-    if Some(v) != s
-        && (roads[v].1.abs() <= 60.0 || (roads[v].1.abs() <= 90.0 && non_sharp))
-        && class(roads[v].0) != RoadClass::Service
-        && distinct(v)
-    {
-        return Some(roads[v].0);
-    }
-    None
+    let junction = Junction::new(g, from, roads, language);
+    junction.obvious().map(|i| junction.roads[i].0)
 }
 
 /// OSRM 5.2x's `isEndOfRoad`: the two roads lie within its NARROW_TURN_ANGLE (40°) of
@@ -1201,8 +1799,7 @@ pub fn leg_steps(
     // A waypoint snapped onto a node leaves a piece of next to nothing of the edge beyond
     // it: the leg departs on (or arrives along) the road after (before) that piece.
     let lead = usize::from(edges.len() > 1 && lengths[0] < MIN_LAST_STEP_M);
-    let tail =
-        usize::from(edges.len() > 1 + lead && lengths[edges.len() - 1] < MIN_LAST_STEP_M);
+    let tail = usize::from(edges.len() > 1 + lead && lengths[edges.len() - 1] < MIN_LAST_STEP_M);
     let driven = edges.len() - tail;
     // Where steps start: (edge index, maneuver); the depart first.
     let first_shape = &pieces[lead];
@@ -1349,7 +1946,13 @@ pub fn leg_steps(
         previous.intersections.truncate(intersections);
     }
     let mut steps = suppress_short_name_segments(end_of_road_after_a_short_road(steps));
-    steps.push(arrive_step(g, &edges[..driven], &pieces[..driven], to, request));
+    steps.push(arrive_step(
+        g,
+        &edges[..driven],
+        &pieces[..driven],
+        to,
+        request,
+    ));
     steps
 }
 
@@ -1520,6 +2123,48 @@ pub fn driving_side(lonlat: [f64; 2]) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn obvious_by_road_class_needs_a_far_better_road_or_a_service_road_beside() {
+        // OSRM's PRIORITY_DISTINCTION_FACTOR: primary (4) against residential (10).
+        assert!(obvious_by_road_class(
+            RoadClass::Primary,
+            RoadClass::Primary,
+            RoadClass::Residential
+        ));
+        // Not when we are not on the candidate's class.
+        assert!(!obvious_by_road_class(
+            RoadClass::Secondary,
+            RoadClass::Primary,
+            RoadClass::Residential
+        ));
+        // Secondary (6) against tertiary (8) is no distinction.
+        assert!(!obvious_by_road_class(
+            RoadClass::Secondary,
+            RoadClass::Secondary,
+            RoadClass::Tertiary
+        ));
+        // A real road beside a service road, whatever the priorities.
+        assert!(obvious_by_road_class(
+            RoadClass::Residential,
+            RoadClass::Unclassified,
+            RoadClass::Service
+        ));
+        assert!(!obvious_by_road_class(
+            RoadClass::Service,
+            RoadClass::Unclassified,
+            RoadClass::Service
+        ));
+    }
+
+    #[test]
+    fn ramps_are_links_of_motorways_and_trunks_unless_any_link_counts() {
+        assert!(is_ramp_class(RoadClass::TrunkLink, false));
+        assert!(!is_ramp_class(RoadClass::PrimaryLink, false));
+        assert!(is_ramp_class(RoadClass::PrimaryLink, true));
+        assert!(!is_ramp_class(RoadClass::Trunk, true));
+        assert!(is_motorway_class(RoadClass::Trunk));
+    }
 
     #[test]
     fn modifiers_follow_osrm_bands() {
