@@ -33,7 +33,7 @@ const NAME_SEGMENT_CUTOFF_M: f64 = 105.0;
 const NARROW_TURN_DEG: f64 = 35.0;
 /// Two roads at a node this far apart in bearing lie straight across (OSRM: 180° less
 /// its FUZZY_ANGLE_DIFFERENCE of 25°, osrm-backend 5.2x).
-const THROUGH_STREET_MIN_DEG: f64 = 155.0;
+const THROUGH_STREET_MIN_DEG: f64 = 180.0 - FUZZY_DEG;
 /// A narrow obvious turn onto a through street reads `straight` when the road goes on
 /// at least this far (OSRM: twice its MAX_COLLAPSE_DISTANCE of 30 m).
 const OBVIOUS_STRAIGHT_MIN_M: f64 = 60.0;
@@ -736,15 +736,15 @@ fn is_ramp_class(class: RoadClass, or_any_link: bool) -> bool {
         || (or_any_link && is_link(class))
 }
 
-/// OSRM's deviation limit for the roads of a motorway junction: every road one may take
-/// lies within it of straight on (a merge or a split, not a crossing).
-const MOTORWAY_JUNCTION_MAX_DEG: f64 = 60.0;
+/// OSRM's deviation limit for the roads of a motorway junction (its GROUP_ANGLE): every
+/// road one may take lies within it of straight on (a merge or a split, not a crossing).
+const MOTORWAY_JUNCTION_MAX_DEG: f64 = GROUP_DEG;
 /// A road leaving a motorway more than this off straight is a plain `right` or `left`
 /// off-ramp, not a `slight` one (OSRM: angles 145° and 215°).
 const MOTORWAY_EXIT_SLIGHT_MAX_DEG: f64 = 35.0;
 /// Merging from a ramp onto a road more than this off straight takes the direction of
-/// the angle (OSRM: twice its NARROW_TURN_ANGLE of 40°).
-const RAMP_MERGE_SLIGHT_MAX_DEG: f64 = 80.0;
+/// the angle (OSRM: twice its NARROW_TURN_ANGLE).
+const RAMP_MERGE_SLIGHT_MAX_DEG: f64 = 2.0 * NARROW_DEG;
 /// OSRM's FUZZY_ANGLE_DIFFERENCE: within it of straight a fallback turn reads `straight`.
 const FUZZY_DEG: f64 = 25.0;
 /// OSRM's MAXIMAL_ALLOWED_NO_TURN_DEVIATION: the middle road of a three-way split this
@@ -1218,10 +1218,6 @@ fn roads_around(g: &RoadGraph, from: u32) -> Vec<(u32, f64, bool)> {
     roads
 }
 
-/// OSRM's NARROW_TURN_ANGLE and GROUP_ANGLE (osrm-backend 5.2x), for forks.
-const FORK_NARROW_DEG: f64 = 40.0;
-const FORK_GROUP_DEG: f64 = 60.0;
-
 /// OSRM's `findFork` at the head of `from`, when no road there is obvious by its name:
 /// two or three roads close to straight on, well apart from the rest, none clearly
 /// straighter than its neighbour. `None` when there is no fork or `to` is not in it;
@@ -1248,11 +1244,11 @@ fn osrm_fork(
     let dev = |i: usize| roads[i].1.abs();
     let gap = |i: usize, j: usize| (roads[i].1 - roads[j].1).abs();
     let s = (0..roads.len()).min_by(|&a, &b| dev(a).total_cmp(&dev(b)))?;
-    if dev(s) > FORK_NARROW_DEG {
+    if dev(s) > NARROW_DEG {
         return None;
     }
     let outermost = |r1: usize, r2: usize| {
-        dev(r2) > FORK_NARROW_DEG && (gap(r1, r2) > FORK_NARROW_DEG || dev(r1) > FORK_GROUP_DEG)
+        dev(r2) > NARROW_DEG && (gap(r1, r2) > NARROW_DEG || dev(r1) > GROUP_DEG)
     };
     let mut right = 0;
     for i in (1..=s).rev() {
@@ -1282,8 +1278,8 @@ fn osrm_fork(
     } else {
         180.0
     };
-    if (roads[right].1 - beyond_right).abs() < FORK_GROUP_DEG
-        || (beyond_left - roads[left].1).abs() < FORK_GROUP_DEG
+    if (roads[right].1 - beyond_right).abs() < GROUP_DEG
+        || (beyond_left - roads[left].1).abs() < GROUP_DEG
     {
         return None;
     }
@@ -1298,7 +1294,8 @@ fn osrm_fork(
             return false;
         }
         (same_name(roads[a].0) && dev(a) < 1e-6)
-            || (dev(b) / dev(a).max(1e-9) > 1.4 && (dev(b) - dev(a)).abs() > 25.0)
+            || (dev(b) / dev(a).max(1e-9) > INCREASES_BY_FORTY_PERCENT
+                && (dev(b) - dev(a)).abs() > FUZZY_DEG)
     };
     let group = right..=left;
     if group
@@ -1411,9 +1408,13 @@ fn obvious_by_road_class(via: RoadClass, candidate: RoadClass, compare: RoadClas
 const MAIN_ROAD_MAX_PRIORITY: u8 = 6;
 /// OSRM's DISTINCTION_RATIO: another road is distinct when it turns this many times as much.
 const DISTINCTION_RATIO: f64 = 2.0;
-/// OSRM's GROUP_ANGLE and NARROW_TURN_ANGLE for obviousness.
+/// OSRM's GROUP_ANGLE and NARROW_TURN_ANGLE (osrm-backend 5.2x), for obviousness and
+/// forks.
 const GROUP_DEG: f64 = 60.0;
 const NARROW_DEG: f64 = 40.0;
+/// OSRM's INCREASES_BY_FOURTY_PERCENT: of two roads of a fork, one turning this many
+/// times as much as the other (and a fuzzy angle more) leaves the other obvious.
+const INCREASES_BY_FORTY_PERCENT: f64 = 1.4;
 
 /// The roads at the head of `from` as OSRM's intersection holds them, for the tests of
 /// obviousness: the road arrived on first (turned round, at 180° off straight), then
@@ -1696,7 +1697,7 @@ fn obvious_road(
 
 /// OSRM 5.2x's `isEndOfRoad`: the two roads lie within its NARROW_TURN_ANGLE (40°) of
 /// right and left, more than 80° apart.
-const END_OF_ROAD_TOLERANCE_DEG: f64 = 40.0;
+const END_OF_ROAD_TOLERANCE_DEG: f64 = NARROW_DEG;
 const END_OF_ROAD_MIN_SPREAD_DEG: f64 = 80.0;
 
 /// OSRM's end of road: a T, where the road arrived on meets one road that goes off to
