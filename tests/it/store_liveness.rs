@@ -78,7 +78,12 @@ async fn a_deleted_database_file_refuses_writes_and_fails_readiness() {
     let (status, body) = send(&app, Method::GET, "/ready", &key, None).await;
     assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{body}");
     let error = body["checks"][0]["error"].as_str().unwrap_or("");
-    assert!(error.contains("is gone"), "{body}");
+    // A pool connection opened after the deletion may have created an empty file at the
+    // path again: then the file is reported replaced, which refuses writes the same way.
+    assert!(
+        error.contains("is gone") || error.contains("was replaced"),
+        "{body}"
+    );
     let tenant = db.store.ensure_tenant("fleet").await;
     assert!(matches!(tenant, Err(StoreError::Gone(_))), "{tenant:?}");
     db.cleanup().await;

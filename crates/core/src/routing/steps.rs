@@ -19,6 +19,9 @@ use super::types::{EdgeMark, SnappedWaypoint};
 use crate::geometry::geodesy::{bearing_deg, haversine_m};
 use crate::geometry::representative::{RoadKind, representative_bearing_deg};
 use crate::graph::{NO_EDGE, RoadClass, RoadGraph, edge_flags};
+use collapse::Draft;
+
+mod collapse;
 
 /// How far from a node the bearing of a road is measured.
 const BEARING_LOOK_M: f64 = 10.0;
@@ -1743,14 +1746,14 @@ fn is_link_of_minor_road(class: RoadClass) -> bool {
 /// turn` also takes the direction from the road in to the road out as its modifier; a
 /// roundabout or rotary keeps the direction it is entered in (OSRM's post-processing).
 fn close_ring(
-    starts: &mut [(usize, Maneuver)],
+    starts: &mut [(usize, Maneuver, bool)],
     exits_passed: u32,
     bearing_after: f64,
 ) -> Option<u32> {
-    let (_, entry) = starts
+    let (_, entry, _) = starts
         .iter_mut()
         .rev()
-        .find(|(_, m)| m.kind.enters_ring())?;
+        .find(|(_, m, _)| m.kind.enters_ring())?;
     if entry.exit.is_some() {
         return None;
     }
@@ -1802,9 +1805,10 @@ pub fn leg_steps(
     let lead = usize::from(edges.len() > 1 && lengths[0] < MIN_LAST_STEP_M);
     let tail = usize::from(edges.len() > 1 + lead && lengths[edges.len() - 1] < MIN_LAST_STEP_M);
     let driven = edges.len() - tail;
-    // Where steps start: (edge index, maneuver); the depart first.
+    // Where steps start: (edge index, maneuver, whether OSRM's `Suppressed`); the depart
+    // first.
     let first_shape = &pieces[lead];
-    let mut starts: Vec<(usize, Maneuver)> = vec![(
+    let mut starts: Vec<(usize, Maneuver, bool)> = vec![(
         0,
         Maneuver {
             location: from.location_lonlat,
@@ -1814,6 +1818,7 @@ pub fn leg_steps(
             modifier: None,
             exit: None,
         },
+        false,
     )];
     let mut exits_passed = 0u32;
     let mut in_roundabout = is_roundabout(g, edges[lead]);
@@ -1823,16 +1828,8 @@ pub fn leg_steps(
             exits_passed += 1;
         }
         let leaves_ring = in_roundabout && is_roundabout(g, a) && !is_roundabout(g, b);
-        let Some((kind, modifier)) = classify(g, a, b, request.language) else {
-            if leaves_ring {
-                // A `roundabout turn` has no exit step: its entry takes the exit.
-                in_roundabout = false;
-                close_ring(&mut starts, exits_passed, osrm_leaving_bearing(g, b));
-            }
-            continue;
-        };
         let node = g.edge_head[a as usize];
-        let maneuver = Maneuver {
+        let at_node = |kind, modifier| Maneuver {
             location: g.node_lonlat[node as usize],
             bearing_before: arriving_bearing(g.edge_shape(a)).round(),
             bearing_after: leaving_bearing(g.edge_shape(b)).round(),
@@ -1840,6 +1837,20 @@ pub fn leg_steps(
             modifier,
             exit: None,
         };
+        let Some((kind, modifier)) = classify(g, a, b, request.language) else {
+            if leaves_ring {
+                // A `roundabout turn` has no exit step: its entry takes the exit.
+                in_roundabout = false;
+                close_ring(&mut starts, exits_passed, osrm_leaving_bearing(g, b));
+            } else if !in_roundabout && roads_with_bearings(g, node).len() > 2 {
+                // An intersection passed on the obvious road: a suppressed step until
+                // the turns around it are collapsed (its kind is never shown).
+                let turned = Modifier::from_deviation(osrm_deviation(g, a, b));
+                starts.push((i, at_node(ManeuverType::Turn, Some(turned)), true));
+            }
+            continue;
+        };
+        let maneuver = at_node(kind, modifier);
         if kind.enters_ring() {
             in_roundabout = true;
             exits_passed = 0;
@@ -1850,19 +1861,22 @@ pub fn leg_steps(
             in_roundabout = false;
             // The exit keeps its own direction and repeats the exit number.
             let exit = close_ring(&mut starts, exits_passed, maneuver.bearing_after);
-            starts.push((i, Maneuver { exit, ..maneuver }));
+            starts.push((i, Maneuver { exit, ..maneuver }, false));
             continue;
         }
-        starts.push((i, maneuver));
+        starts.push((i, maneuver, false));
     }
     if in_roundabout
-        && let Some((_, entry)) = starts.iter_mut().rev().find(|(_, m)| m.kind.enters_ring())
+        && let Some((_, entry, _)) = starts
+            .iter_mut()
+            .rev()
+            .find(|(_, m, _)| m.kind.enters_ring())
         && entry.exit.is_none()
     {
         entry.exit = Some(exits_passed + 1);
     }
-    let mut steps = Vec::with_capacity(starts.len() + 1);
-    for (k, (first, maneuver)) in starts.iter().enumerate() {
+    let mut steps: Vec<Draft> = Vec::with_capacity(starts.len() + 1);
+    for (k, (first, maneuver, suppressed)) in starts.iter().enumerate() {
         let end = starts.get(k + 1).map_or(edges.len(), |s| s.0);
         let before = if *first == 0 { base } else { marks[*first - 1] };
         let after = marks.get(end - 1).copied().unwrap_or(before);
@@ -1907,7 +1921,10 @@ pub fn leg_steps(
             if !is_maneuver && x.bearings.len() <= 2 {
                 continue;
             }
-            if is_maneuver && let Some(m) = maneuver.modifier {
+            if is_maneuver
+                && !suppressed
+                && let Some(m) = maneuver.modifier
+            {
                 x.lanes = lanes_of(g, a, m);
             }
             intersections.push(x);
@@ -1920,7 +1937,7 @@ pub fn leg_steps(
         } else {
             String::new()
         };
-        steps.push(RouteStep {
+        let step = RouteStep {
             distance_m: lengths[*first..end].iter().sum(),
             duration_s: (after.duration_s - before.duration_s).max(0.0),
             energy_wh: after.energy_wh - before.energy_wh,
@@ -1932,29 +1949,25 @@ pub fn leg_steps(
             ferry: is_ferry(g, e),
             maneuver: maneuver.clone(),
             intersections,
-        });
+        };
+        steps.push(Draft::new(step, *suppressed, k));
     }
     // A turn onto a road whose first metre holds the destination is no step of its own
     // (OSRM drops it too): its figures go to the step before.
     if steps.len() >= 2
         && let Some(last) = steps.last()
-        && last.distance_m < MIN_LAST_STEP_M
+        && last.step.distance_m < MIN_LAST_STEP_M
         && let Some(tail) = steps.pop()
         && let Some(previous) = steps.last_mut()
     {
-        let intersections = previous.intersections.len();
-        elongate(previous, tail);
-        previous.intersections.truncate(intersections);
+        let intersections = previous.step.intersections.len();
+        elongate(&mut previous.step, tail.step);
+        previous.step.intersections.truncate(intersections);
     }
-    let mut steps = suppress_short_name_segments(end_of_road_after_a_short_road(steps));
-    steps.push(arrive_step(
-        g,
-        &edges[..driven],
-        &pieces[..driven],
-        to,
-        request,
-    ));
-    steps
+    let arrive = arrive_step(g, &edges[..driven], &pieces[..driven], to, request);
+    steps.push(Draft::new(arrive, false, starts.len()));
+    let steps = collapse::build_intersections(collapse::collapse_turn_instructions(steps));
+    suppress_short_name_segments(end_of_road_after_a_short_road(steps))
 }
 
 /// OSRM's MIN_END_OF_ROAD_INTERSECTIONS: the road arrived on must have passed this
