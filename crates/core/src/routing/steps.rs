@@ -678,7 +678,10 @@ fn classify(
     // OSRM's `continue` needs both roads named (findBasicTurnType); unnamed to unnamed is a
     // `turn` when it is announced at all.
     let same_named_road = !announced && !here.0.is_empty() && !there.0.is_empty();
-    if options.len() <= 1 {
+    // Only a node of two roads is no intersection. Where other roads meet, OSRM judges the
+    // one road that may be taken like any other: roads that cannot be entered (one-way
+    // streets arriving) can keep it from being obvious, and then it is announced.
+    if options.len() <= 1 && roads_with_bearings(g, node).len() <= 2 {
         return announced.then(|| obvious_name_change(g, from, to, deviation, modifier, language));
     }
     if let Some(fork) = osrm_fork(g, from, to, language) {
@@ -708,11 +711,6 @@ fn classify(
         return Some((ManeuverType::EndOfRoad, Some(side)));
     }
     if obvious == Some(to) {
-        if here.0.is_empty() && here.1.is_empty() {
-            // Off an unnamed road (a roundabout's exit, a link) where other roads could be
-            // taken, OSRM announces a `turn`, measured on malta: 49 of 60 such maneuvers.
-            return Some((ManeuverType::Turn, Some(modifier)));
-        }
         return Some(obvious_name_change(
             g, from, to, deviation, modifier, language,
         ));
