@@ -619,7 +619,11 @@ fn classify(
     // On and off a ring the direction is the turn's own: OSRM looks 2 m along the ring
     // road (`osrm_deviation`), so the ring's curve further on does not count.
     match (ring(from), ring(to)) {
-        (RingKind::Plain, RingKind::Plain) => {}
+        (RingKind::Plain, RingKind::Plain) => {
+            if let Some(kind) = ring_crossed(g, from, to, language) {
+                return Some((kind, Some(modifier)));
+            }
+        }
         (RingKind::Plain, kind) => {
             let kind = match kind {
                 RingKind::Rotary => ManeuverType::Rotary,
@@ -719,6 +723,24 @@ fn classify(
         ManeuverType::Turn,
         Some(beside_the_obvious(g, from, to, obvious, modifier)),
     ))
+}
+
+/// Where a road off the ring leaves from a node of a ring the route arrives at off the
+/// ring (the ring may be entered there but is not), OSRM's roundabout handler announces
+/// an `EnterAndExitRoundabout`, which osrm-routed writes as `exit roundabout` (`exit
+/// rotary` on a rotary) with exit 1; `None` at a node no ring passes (a piece tagged as
+/// a roundabout that is no ring does not count).
+fn ring_crossed(g: &RoadGraph, from: u32, to: u32, language: Option<&str>) -> Option<ManeuverType> {
+    if is_roundabout(g, from) || is_roundabout(g, to) {
+        return None;
+    }
+    g.out_edges(g.edge_head[from as usize])
+        .filter(|&o| is_roundabout(g, o) && g.turn_allowed(from, o))
+        .find_map(|o| match ring_kind(g, o, language) {
+            RingKind::Rotary => Some(ManeuverType::ExitRotary),
+            RingKind::Plain => None,
+            _ => Some(ManeuverType::ExitRoundabout),
+        })
 }
 
 /// A turn instruction as the rules give it: `None` where nothing is announced.
@@ -1856,9 +1878,14 @@ pub fn leg_steps(
             kind,
             ManeuverType::ExitRoundabout | ManeuverType::ExitRotary
         ) {
+            // The exit keeps its own direction and repeats the exit number; a ring only
+            // crossed at one of its nodes is left by its first exit.
+            let exit = if in_roundabout {
+                close_ring(&mut starts, exits_passed, maneuver.bearing_after)
+            } else {
+                Some(1)
+            };
             in_roundabout = false;
-            // The exit keeps its own direction and repeats the exit number.
-            let exit = close_ring(&mut starts, exits_passed, maneuver.bearing_after);
             starts.push((i, Maneuver { exit, ..maneuver }, false));
             continue;
         }
