@@ -276,7 +276,7 @@ fn road_kind(g: &RoadGraph, e: u32) -> RoadKind {
     };
     RoadKind {
         roundabout: is_roundabout(g, e),
-        low_priority: g.edge_class[e as usize] == RoadClass::Service,
+        low_priority: is_low_priority(g.edge_class[e as usize]),
         offset_factor,
     }
 }
@@ -607,6 +607,15 @@ fn classify(
         return Some((ManeuverType::Continue, Some(Modifier::Uturn)));
     }
     if is_ferry(g, from) != is_ferry(g, to) {
+        // OSRM's notification is the obvious road's instruction on a change of mode (or a
+        // node of two roads); a ferry taken off an intersection where it is not the obvious
+        // way is a turn like any other (`assignTrivialTurns`).
+        let node = g.edge_head[from as usize];
+        if roads_with_bearings(g, node).len() > 2
+            && obvious_road(g, from, &roads_around(g, from), language) != Some(to)
+        {
+            return Some((ManeuverType::Turn, Some(modifier)));
+        }
         return Some((ManeuverType::Notification, Some(modifier)));
     }
     let ring = |e: u32| {
@@ -1336,7 +1345,7 @@ fn osrm_fork(
         return None;
     }
     let at = group.clone().find(|&i| roads[i].0 == to)?;
-    let low = |i: usize| g.edge_class[roads[i].0 as usize] == RoadClass::Service;
+    let low = |i: usize| is_low_priority(g.edge_class[roads[i].0 as usize]);
     if left - right == 1 && low(right) != low(left) {
         // A service road beside the road on: the road on needs no word, the service road
         // is a turn.
@@ -1368,11 +1377,16 @@ fn priority_group(class: RoadClass) -> u8 {
     }
 }
 
+/// OSRM's `IsLowPriorityRoadClass`: roads its car profile does not list among its road
+/// types — service roads, and ferries, which carry no `highway` tag.
+fn is_low_priority(class: RoadClass) -> bool {
+    matches!(class, RoadClass::Service | RoadClass::Ferry)
+}
+
 /// OSRM's `strictlyLess`: `l` is a lesser road than `r` (a service road below any other,
 /// else by priority group).
 fn strictly_less(l: RoadClass, r: RoadClass) -> bool {
-    let low = |c: RoadClass| c == RoadClass::Service;
-    match (low(l), low(r)) {
+    match (is_low_priority(l), is_low_priority(r)) {
         (false, true) => false,
         (true, false) => true,
         _ => priority_group(l) > priority_group(r),
@@ -1421,7 +1435,7 @@ const PRIORITY_DISTINCTION_FACTOR: f64 = 1.75;
 /// `compare` by class alone — far more important and the class we are on, or a real road
 /// beside a service road.
 fn obvious_by_road_class(via: RoadClass, candidate: RoadClass, compare: RoadClass) -> bool {
-    let low = |c: RoadClass| c == RoadClass::Service;
+    let low = is_low_priority;
     let high_priority = PRIORITY_DISTINCTION_FACTOR * f64::from(osrm_priority(candidate))
         < f64::from(osrm_priority(compare));
     (high_priority && via == candidate) || (!low(candidate) && !low(via) && low(compare))
@@ -1643,7 +1657,7 @@ impl<'a> Junction<'a> {
         }
         let via = self.from;
         let cv = self.class(via);
-        let low = |e: u32| self.class(e) == RoadClass::Service;
+        let low = |e: u32| is_low_priority(self.class(e));
         let continues = |i: usize| {
             let (e, _, allowed, _) = self.roads[i];
             // A name to go on with (service roads may lack one), on both roads alike.
