@@ -1619,8 +1619,9 @@ impl<'a> Junction<'a> {
         !(0..self.roads.len()).any(similar)
     }
 
-    /// OSRM's `IsDistinctWideTurn` (without its test on the bearings right at the node:
-    /// the graph keeps one bearing per road).
+    /// OSRM's `IsDistinctWideTurn`: no other road (unless of lesser class and not straight)
+    /// lies within twice the candidate's deviation, on the perceived bearings and, where the
+    /// road arrived on bends at the node, on the roads' first segments too.
     fn distinct_wide(&self, c: usize) -> bool {
         let cand = self.roads[c].0;
         let cand_dev = self.deviation(c);
@@ -1633,8 +1634,45 @@ impl<'a> Junction<'a> {
             if !straight && self.lower_class(cand, e) {
                 return false;
             }
-            self.deviation(r) <= DISTINCTION_RATIO * cand_dev
+            if self.deviation(r) > DISTINCTION_RATIO * cand_dev {
+                return false;
+            }
+            // Where the road arrived on bends at the node (its first segment more than
+            // FUZZY_DEG off the bearing OSRM perceives), the roads are compared again on
+            // their first segments.
+            let via_initial = self.initial_bearing(0);
+            if bearing_gap_deg(via_initial, self.roads[0].3) > FUZZY_DEG {
+                let arriving = (via_initial + 180.0).rem_euclid(360.0);
+                let off = |x: f64| bearing_gap_deg(arriving, x);
+                let (cand_initial, road_initial) =
+                    (self.initial_bearing(c), self.initial_bearing(r));
+                let road_to_candidate = Modifier::from_deviation(
+                    ((road_initial + 180.0) - cand_initial + 540.0).rem_euclid(360.0) - 180.0,
+                );
+                if road_to_candidate != Modifier::Straight
+                    && off(road_initial) > DISTINCTION_RATIO * off(cand_initial)
+                {
+                    return false;
+                }
+            }
+            true
         })
+    }
+
+    /// Bearing of road `i`'s first segment away from the node (OSRM's `initial_bearing`).
+    fn initial_bearing(&self, i: usize) -> f64 {
+        let e = self.roads[i].0;
+        let node = self.g.edge_head[self.from as usize];
+        let shape = self.g.edge_shape(e);
+        let away: Vec<[f64; 2]> = if self.g.edge_tail[e as usize] == node && i != 0 {
+            shape.iter().take(2).copied().collect()
+        } else {
+            shape.iter().rev().take(2).copied().collect()
+        };
+        match away.as_slice() {
+            [a, b] => bearing_deg(*a, *b),
+            _ => self.roads[i].3,
+        }
     }
 
     /// The road nearest straight on among those `keep` admits.
