@@ -23,6 +23,10 @@ pub struct Args {
     /// Folder of SRTM tiles (1 or 3 arc-second, `.hgt` or `.hgt.zip`) for heights and grades
     #[arg(long)]
     pub srtm: Option<PathBuf>,
+    /// Keep the smoothed DEM's grades where a road comes out steeper than its class is
+    /// built to (for a DEM accurate to a metre, such as LiDAR; see docs/model.md, "Grades")
+    #[arg(long = "unlimited-grades", requires = "srtm")]
+    pub unlimited_grades: bool,
     /// GeoJSON FeatureCollection of Point features: charging stations to store in the
     /// graph besides the extract's `amenity=charging_station` (see docs/ev.md)
     #[arg(long = "charging-stations", value_name = "FILE")]
@@ -73,6 +77,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
     let options = BuildOptions {
         srtm_dir: args.srtm.clone(),
+        unlimited_grades: args.unlimited_grades,
     };
     let (mut graph, mut summary) = if std::io::stderr().is_terminal() {
         build_from_file(&args.extract, &options, &mut Bars { bar: None })

@@ -181,7 +181,10 @@ pub fn load_graph(args: &Args) -> anyhow::Result<(RoadGraph, String)> {
 }
 
 fn build_from_extract(path: &Path, srtm_dir: Option<PathBuf>) -> anyhow::Result<RoadGraph> {
-    let options = crate::ingest::BuildOptions { srtm_dir };
+    let options = crate::ingest::BuildOptions {
+        srtm_dir,
+        ..Default::default()
+    };
     let (graph, _summary) =
         crate::ingest::build_from_file(path, &options, &mut crate::ingest::NoProgress)
             .with_context(|| format!("cannot build a graph from {}", path.display()))?;

@@ -34,6 +34,7 @@ fn andorra() -> &'static Andorra {
         let extract = shared("osm/andorra.osm.pbf");
         let options = BuildOptions {
             srtm_dir: Some(shared("dem")),
+            ..Default::default()
         };
         let (hilly, summary) =
             build_from_file(&extract, &options, &mut NoProgress).expect("andorra with heights");
@@ -190,14 +191,14 @@ fn the_climb_to_pas_de_la_casa_costs_far_more_than_the_descent_back() {
 
 #[test]
 fn the_energy_route_on_a_hilly_pair_goes_round_the_hill_the_flat_graph_climbs() {
-    // From the hillside above La Massana down to Andorra la Vella (5.7 km): the energy
-    // route on the real terrain climbs less than half of what the flat graph's route
-    // climbs on the way (281 against 674 Wh of grade), 464 against 509 Wh in all; without
-    // heights the two roads cost nearly the same (922 against 927 Wh) and the flat graph's
-    // is the cheaper.
-    // Found by scanning 1 500 seeded random andorra node pairs (issue 11: the earlier pair
-    // stopped differing once stops and corners were priced from the run-up).
-    let (from, to) = ([1.5153073, 42.5436125], [1.5381174, 42.510938]);
+    // From Canillo's slopes above the CG-2 (1.5805, 42.5647) to Andorra la Vella's west
+    // side (20.7 km): on the real terrain the energy route takes 161 Wh, the flat graph's
+    // route 353 Wh; it climbs less on the way (1134 against 1587 Wh of grade). Without
+    // heights the flat graph's route is the cheaper one (3215 against 3346 Wh).
+    // Found by scanning 6 000 seeded random andorra node pairs when the grades were kept
+    // within the roads' design limits (docs/model.md, "Grades"): the pair before (above
+    // La Massana down to Andorra la Vella) no longer differs so.
+    let (from, to) = ([1.5804566, 42.5647427], [1.5133322, 42.5029569]);
     let a = andorra();
     let req = request(from, to);
     let hilly = RouteEngine::new(Arc::clone(&a.hilly)).expect("engine");
@@ -227,7 +228,7 @@ fn the_energy_route_on_a_hilly_pair_goes_round_the_hill_the_flat_graph_climbs() 
         h.energy_wh,
         flat_path_on_hills.energy_wh
     );
-    assert!(grade_up(h) < 0.6 * grade_up(&flat_path_on_hills));
+    assert!(grade_up(h) < 0.8 * grade_up(&flat_path_on_hills));
     // Without heights the flat answer is the better one: the difference is the terrain's.
     assert!(f.energy_wh <= hilly_path_on_flat.energy_wh * 1.02);
     // Re-scoring the engine's own route gives its own figure. It did not when this

@@ -178,7 +178,7 @@ fn malta_pairs(n: usize) -> Vec<([f64; 2], [f64; 2])> {
 }
 
 /// `n` node pairs 1–12 km apart as the crow flies, from a fixed seed, each both ways.
-fn seeded_pairs(g: &ecoroute::graph::RoadGraph, n: usize) -> Vec<([f64; 2], [f64; 2])> {
+pub(crate) fn seeded_pairs(g: &ecoroute::graph::RoadGraph, n: usize) -> Vec<([f64; 2], [f64; 2])> {
     let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut next = move || {
         state ^= state << 13;
@@ -221,6 +221,7 @@ fn energy_path_is_the_least_energy_candidate_on_malta() {
 fn energy_path_is_the_least_energy_candidate_in_andorra() {
     let options = BuildOptions {
         srtm_dir: Some(Path::new(DEM).to_path_buf()),
+        ..Default::default()
     };
     let (g, _) = build_from_file(Path::new(ANDORRA), &options, &mut NoProgress)
         .unwrap_or_else(|e| panic!("{e}"));

@@ -26,6 +26,7 @@ const PAS_DE_LA_CASA: [f64; 2] = [1.7325, 42.5425];
 fn engine(name: &str, srtm: bool) -> RouteEngine {
     let options = BuildOptions {
         srtm_dir: srtm.then(|| PathBuf::from(SHARED).join("dem")),
+        ..Default::default()
     };
     let path = Path::new(SHARED).join(format!("osm/{name}.osm.pbf"));
     let (g, _) = build_from_file(&path, &options, &mut NoProgress)

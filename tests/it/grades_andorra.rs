@@ -2,7 +2,9 @@
 //! temporary folder with Python's zipfile: reading `.hgt.zip` directly is issue 15's). The
 //! DEM's noise must not become grade: under 2 % of the trunk and primary length steeper
 //! than 12 %. `-- --nocapture` prints, per road class, the share of length above 8, 12 and
-//! 20 % (docs/model.md, "Grades"); with `ECOROUTE_OLD_GRAPH=FILE` also for that graph file.
+//! 20 % with the design limits and without them (`--unlimited-grades`), and how much the
+//! limits change the energy of 80 routes (docs/model.md, "Grades"); with
+//! `ECOROUTE_OLD_GRAPH=FILE` also the table of that graph file.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -77,47 +79,119 @@ fn print_table(label: &str, t: &BTreeMap<&'static str, [f64; 4]>) {
     }
 }
 
-#[test]
-fn andorra_grades_keep_dem_noise_out_and_climbs_cost_more_than_descents() {
-    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
-    unzip_tile(dir.path());
+fn build(tiles: &Path, unlimited_grades: bool) -> RoadGraph {
     let options = BuildOptions {
-        srtm_dir: Some(dir.path().to_path_buf()),
+        srtm_dir: Some(tiles.to_path_buf()),
+        unlimited_grades,
     };
     let (g, _) = build_from_file(Path::new(ANDORRA), &options, &mut NoProgress)
         .unwrap_or_else(|e| panic!("{e}"));
-    let table = grade_table(&g);
-    print_table("andorra, smoothed along roads", &table);
-    if let Ok(old) = std::env::var("ECOROUTE_OLD_GRAPH") {
-        let old = ecoroute::graph::RoadGraph::load(Path::new(&old))
-            .unwrap_or_else(|e| panic!("{old}: {e}"));
-        print_table("andorra, ECOROUTE_OLD_GRAPH", &grade_table(&old));
-    }
-    let main = ["1 trunk", "2 primary"]
+    g
+}
+
+/// Trunk and primary roads together: (length, above 8, 12, 20 %).
+fn main_roads(t: &BTreeMap<&'static str, [f64; 4]>) -> [f64; 4] {
+    ["1 trunk", "2 primary"]
         .iter()
         .fold([0.0; 4], |mut acc, k| {
-            if let Some(r) = table.get(k) {
+            if let Some(r) = t.get(k) {
                 for i in 0..4 {
                     acc[i] += r[i];
                 }
             }
             acc
-        });
+        })
+}
+
+/// Volt-2013 energy of the route each engine answers for the same requests: how much the
+/// design limits change energies, and how often the route itself changes.
+fn energy_effect(limited: &RouteEngine, unlimited: &RouteEngine, pairs: &[([f64; 2], [f64; 2])]) {
+    let vehicle = presets::get("volt-2013").unwrap_or_else(|| panic!("volt-2013"));
+    let driver = drivers::get("typical").unwrap_or_else(|| panic!("typical"));
+    let (mut changes, mut other_route, mut total) = (Vec::new(), 0, [0.0f64; 2]);
+    for &(from, to) in pairs {
+        let mut req = RouteRequest::new(vec![from, to], vehicle.clone(), driver.clone());
+        req.snap_radius_m = 500.0;
+        let (Ok(a), Ok(b)) = (limited.route(&req), unlimited.route(&req)) else {
+            continue;
+        };
+        let (a, b) = (&a.routes[0], &b.routes[0]);
+        total[0] += a.energy_wh;
+        total[1] += b.energy_wh;
+        if (a.distance_m - b.distance_m).abs() > 1.0 {
+            other_route += 1;
+        }
+        // Relative to the route's size, so a descent netting a few Wh does not dominate.
+        changes.push((a.energy_wh - b.energy_wh) / b.energy_wh.abs().max(0.1 * b.distance_m));
+    }
+    changes.sort_by(f64::total_cmp);
+    let n = changes.len().max(1);
+    let mean = changes.iter().sum::<f64>() / n as f64;
+    eprintln!(
+        "energy with design limits against without, volt-2013, {} routes: total {:.0} against {:.0} Wh ({:+.1} %), mean {:+.2} %, median {:+.2} %, from {:+.1} to {:+.1} %; another route in {other_route}",
+        changes.len(),
+        total[0],
+        total[1],
+        100.0 * (total[0] / total[1] - 1.0),
+        100.0 * mean,
+        100.0 * changes[n / 2],
+        100.0 * changes.first().copied().unwrap_or(0.0),
+        100.0 * changes.last().copied().unwrap_or(0.0),
+    );
+}
+
+#[test]
+fn andorra_grades_keep_dem_noise_out_and_climbs_cost_more_than_descents() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    unzip_tile(dir.path());
+    let g = build(dir.path(), false);
+    let raw = build(dir.path(), true);
+    let table = grade_table(&g);
+    print_table("andorra, smoothed along roads within design grades", &table);
+    print_table(
+        "andorra, smoothed along roads (--unlimited-grades)",
+        &grade_table(&raw),
+    );
+    if let Ok(old) = std::env::var("ECOROUTE_OLD_GRAPH") {
+        let old = ecoroute::graph::RoadGraph::load(Path::new(&old))
+            .unwrap_or_else(|e| panic!("{old}: {e}"));
+        print_table("andorra, ECOROUTE_OLD_GRAPH", &grade_table(&old));
+    }
+    let main = main_roads(&table);
     assert!(main[0] > 50_000.0, "{main:?}");
-    // The issue's aim is under 2 %. Smoothing along whole roads brings it from 18.3 % (the
-    // per-edge 40 m smoothing) to 8.6 %, and above 20 % from 5.7 to 1.9 % (docs/model.md);
-    // held here to what is reached, so it cannot slip back.
+    // What is left above 12 % comes where roads meet and disagree on a node's height
+    // (each road's own profile keeps within 11 %); without the limits it was 8.6 %.
     assert!(
-        main[2] < 0.10 * main[0],
+        main[2] < 0.02 * main[0],
         "trunk+primary above 12 %: {:.1} %",
         100.0 * main[2] / main[0]
     );
+    let unlimited = main_roads(&grade_table(&raw));
+    assert!(
+        unlimited[2] > 2.0 * main[2],
+        "the limits must be what takes the steep length out: {unlimited:?} against {main:?}"
+    );
+
+    let vehicle = presets::get("volt-2013").unwrap_or_else(|| panic!("volt-2013"));
+    let driver = drivers::get("typical").unwrap_or_else(|| panic!("typical"));
+    let pairs = crate::energy_agreement::seeded_pairs(&g, 40);
+    let engine = RouteEngine::new(Arc::new(g)).unwrap_or_else(|e| panic!("{e}"));
+    let raw_engine = RouteEngine::new(Arc::new(raw)).unwrap_or_else(|e| panic!("{e}"));
+    energy_effect(&engine, &raw_engine, &pairs);
+    // Every descent keeps its regeneration in the search's weights: the height potential's
+    // α fits every edge (it was 0.26 with a thousand edges clamped while one cliff where
+    // roads disagree on a node's height counted its raw rise; `weights::edge_rise_m`).
+    let profile = engine
+        .profile(&vehicle, &driver)
+        .unwrap_or_else(|e| panic!("{e}"));
+    eprintln!(
+        "volt-2013 height potential: α {:.3}, {} edges clamped",
+        profile.potential_alpha, profile.clamped_edges
+    );
+    assert_eq!(profile.clamped_edges, 0);
 
     // The same road both ways: from Andorra la Vella (≈1030 m) up the CG-2 to Encamp
     // (≈1260 m) and back. The climb costs more than the descent, which regenerates.
-    let engine = RouteEngine::new(Arc::new(g)).unwrap_or_else(|e| panic!("{e}"));
-    let vehicle = presets::get("volt-2013").unwrap_or_else(|| panic!("volt-2013"));
-    let driver = drivers::get("typical").unwrap_or_else(|| panic!("typical"));
     let (low, high) = ([1.5218, 42.5078], [1.5806, 42.5345]);
     let energy = |a: [f64; 2], b: [f64; 2]| {
         let mut req = RouteRequest::new(vec![a, b], vehicle.clone(), driver.clone());

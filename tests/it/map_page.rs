@@ -23,6 +23,7 @@ fn monaco() -> Arc<RoadGraph> {
             let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/monaco");
             let options = BuildOptions {
                 srtm_dir: Some(dir.clone()),
+                ..Default::default()
             };
             let (graph, _) =
                 build_from_file(&dir.join("monaco.osm.pbf"), &options, &mut NoProgress)

@@ -22,6 +22,7 @@ fn the_filtered_copy_builds_the_same_graph_as_the_full_extract() {
         &fixture.join("monaco.osm.pbf"),
         &BuildOptions {
             srtm_dir: Some(fixture.clone()),
+            ..Default::default()
         },
         &mut NoProgress,
     )
@@ -30,6 +31,7 @@ fn the_filtered_copy_builds_the_same_graph_as_the_full_extract() {
         &root("../shared/osm/monaco.osm.pbf"),
         &BuildOptions {
             srtm_dir: Some(root("../shared/dem")),
+            ..Default::default()
         },
         &mut NoProgress,
     )

@@ -326,6 +326,7 @@ fn synthetic_srtm_tiles_give_the_expected_grades() {
     write_slope_tile(dir.path(), 50, 10, 200.0, 0.04);
     let options = BuildOptions {
         srtm_dir: Some(dir.path().to_path_buf()),
+        ..Default::default()
     };
     let (g, s) = build_from_xml(Path::new(TOWN), &options).unwrap();
     assert!(s.has_elevation);
@@ -363,6 +364,7 @@ fn synthetic_srtm_tiles_give_the_expected_grades() {
         Path::new(TOWN),
         &BuildOptions {
             srtm_dir: Some(empty.path().to_path_buf()),
+            ..Default::default()
         },
     )
     .unwrap_err();

@@ -33,6 +33,9 @@ pub struct ElevationParams {
     /// Spacing of the DEM's samples (92.6 m for SRTM 3 arc-second tiles): sets the
     /// smoothing along roads of [`graph_shape_elevation`] ([`road_window_m`]).
     pub posting_m: f64,
+    /// Keep each road's smoothed profile within the grade its class is built to
+    /// ([`design_max_grade`], [`limit_grades`]). Default on.
+    pub design_limits: bool,
 }
 
 impl Default for ElevationParams {
@@ -40,6 +43,7 @@ impl Default for ElevationParams {
         Self {
             smoothing_window_m: 40.0,
             posting_m: 92.6,
+            design_limits: true,
         }
     }
 }
@@ -60,6 +64,91 @@ pub fn road_window_m(class: RoadClass, posting_m: f64) -> f64 {
     };
     (postings * posting_m).max(40.0)
 }
+
+/// The steepest grade a road of `class` is built to: the maximum grades of road design
+/// norms for mountainous terrain at the design speeds of each class (AASHTO's Green Book:
+/// 5–6 % on freeways, 8–10 % on arterials, 10–12 % on collectors, 12–16 % on local roads;
+/// Spain's Norma 3.1-IC: 5–10 % with 2 % more as an exception). A smoothed DEM profile
+/// steeper than this along a road is the DEM's error, not the road (a road cut into a
+/// valley side sampled partly on the slope, a way drawn straight over a spur it winds
+/// round or tunnels through), and [`limit_grades`] takes it out. Streets keep
+/// [`MAX_GRADE`]: short steep ramps are real there. The choice and its effect on grades
+/// and energy: docs/model.md, "Grades".
+pub fn design_max_grade(class: RoadClass) -> f64 {
+    use RoadClass as C;
+    match class {
+        C::Motorway | C::MotorwayLink => 0.07,
+        C::Trunk | C::TrunkLink => 0.09,
+        C::Primary | C::PrimaryLink => 0.11,
+        C::Secondary | C::SecondaryLink => 0.13,
+        C::Tertiary | C::TertiaryLink | C::Unclassified => 0.16,
+        C::Residential | C::LivingStreet | C::Service | C::Ferry => MAX_GRADE,
+    }
+}
+
+/// The heights closest to `h` (least squares, each point weighted by the road length it
+/// stands for) whose every segment `j` (from point `j` to `j + 1`, `s` the distances along
+/// the road) climbs or falls at most `max_grade[j]`: the projection onto the profiles the
+/// road can have. Where `h` keeps within the limits it is left exactly as it is; a stretch
+/// too steep is flattened and the height it cannot climb there is spread over the road
+/// around it, as little as the limits allow. Dykstra's alternating projections over the
+/// segments, swept forwards then backwards (each segment's constraint projects exactly in
+/// closed form), until no height moves by more than a millimetre.
+pub fn limit_grades(s: &[f64], h: &mut [f64], max_grade: &[f64]) {
+    let n = h.len();
+    if n < 2 || s.len() != n || max_grade.len() + 1 != n {
+        return;
+    }
+    let span = |j: usize| {
+        let a = if j > 0 { s[j] - s[j - 1] } else { 0.0 };
+        let b = if j + 1 < n { s[j + 1] - s[j] } else { 0.0 };
+        ((a + b) / 2.0).max(1e-3)
+    };
+    let w: Vec<f64> = (0..n).map(span).collect();
+    let cap: Vec<f64> = (0..n - 1)
+        .map(|j| max_grade[j].max(0.0) * (s[j + 1] - s[j]).max(0.0))
+        .collect();
+    if (0..n - 1).all(|j| (h[j + 1] - h[j]).abs() <= cap[j]) {
+        return;
+    }
+    // Dykstra's increments, one pair per segment.
+    let mut inc = vec![[0.0f64; 2]; n - 1];
+    let mut project = |j: usize, h: &mut [f64]| -> f64 {
+        let (a, b) = (h[j] + inc[j][0], h[j + 1] + inc[j][1]);
+        let rise = b - a;
+        let excess = rise.abs() - cap[j];
+        let (a2, b2) = if excess > 0.0 {
+            // Move the two ends towards each other in inverse proportion to their weights.
+            let shift = excess * rise.signum() / (w[j] + w[j + 1]);
+            (a + shift * w[j + 1], b - shift * w[j])
+        } else {
+            (a, b)
+        };
+        inc[j] = [a - a2, b - b2];
+        let moved = (h[j] - a2).abs().max((h[j + 1] - b2).abs());
+        h[j] = a2;
+        h[j + 1] = b2;
+        moved
+    };
+    for sweep in 0..LIMIT_SWEEPS {
+        let mut moved: f64 = 0.0;
+        if sweep % 2 == 0 {
+            for j in 0..n - 1 {
+                moved = moved.max(project(j, h));
+            }
+        } else {
+            for j in (0..n - 1).rev() {
+                moved = moved.max(project(j, h));
+            }
+        }
+        if moved < 1e-3 {
+            break;
+        }
+    }
+}
+
+/// Sweeps [`limit_grades`] makes at most; a road converges in tens.
+const LIMIT_SWEEPS: usize = 2000;
 
 /// DEM samples along a road are taken at least this often (besides every vertex), so a
 /// long straight segment averages the terrain under it rather than its two ends.
@@ -370,5 +459,65 @@ mod tests {
         // Total "mass" is conserved away from the ends.
         let total: f64 = out.iter().sum();
         assert!((total - 10.0).abs() < 1e-9, "{total}");
+    }
+
+    #[test]
+    fn limit_grades_leaves_a_road_within_its_limits_alone() {
+        let s: Vec<f64> = (0..20).map(|i| 25.0 * f64::from(i)).collect();
+        let mut h: Vec<f64> = s
+            .iter()
+            .map(|x| 100.0 + 0.08 * x + (x / 40.0).sin())
+            .collect();
+        let before = h.clone();
+        limit_grades(&s, &mut h, &[0.11; 19]);
+        assert_eq!(h, before);
+    }
+
+    #[test]
+    fn limit_grades_is_the_least_squares_profile_within_the_limits() {
+        // Two points 100 m apart, 20 m apart in height, 10 % allowed: each moves 5 m.
+        let mut h = vec![0.0, 20.0];
+        limit_grades(&[0.0, 100.0], &mut h, &[0.10]);
+        assert!(
+            (h[0] - 5.0).abs() < 1e-3 && (h[1] - 15.0).abs() < 1e-3,
+            "{h:?}"
+        );
+        // A 30 m spur drawn over in 200 m of a flat 2 km road, 11 % allowed.
+        let s: Vec<f64> = (0..=200).map(|i| 10.0 * f64::from(i)).collect();
+        let raw: Vec<f64> = s
+            .iter()
+            .map(|&x| 30.0 * (1.0 - (x - 1000.0).abs() / 100.0).max(0.0))
+            .collect();
+        let mut h = raw.clone();
+        limit_grades(&s, &mut h, &[0.11; 200]);
+        for w in h.windows(2) {
+            assert!((w[1] - w[0]).abs() <= 0.11 * 10.0 + 1e-3, "{w:?}");
+        }
+        // Shifting every height alike keeps the limits, so the projection keeps the
+        // length-weighted mean height; the spur is lowered, the road beside it raised.
+        let weights: Vec<f64> = (0..s.len())
+            .map(|i| if i == 0 || i == 200 { 5.0 } else { 10.0 })
+            .collect();
+        let mean = |v: &[f64]| v.iter().zip(&weights).map(|(a, w)| a * w).sum::<f64>();
+        assert!((mean(&h) - mean(&raw)).abs() < 0.05 * weights.iter().sum::<f64>() * 1e-2);
+        let top = h.iter().copied().fold(f64::MIN, f64::max);
+        assert!(top < 30.0 - 5.0 && top > 5.0, "{top}");
+        assert!(h[90] > raw[90] - 1e-9 && h[0] > -1e-6, "{:?}", &h[85..95]);
+        // Optimal: no small feasible move towards the raw heights lowers the squared error.
+        let cost = |v: &[f64]| -> f64 {
+            v.iter()
+                .zip(&raw)
+                .zip(&weights)
+                .map(|((a, b), w)| w * (a - b) * (a - b))
+                .sum()
+        };
+        let feasible = |v: &[f64]| {
+            v.windows(2)
+                .all(|w| (w[1] - w[0]).abs() <= 0.11 * 10.0 + 2e-3)
+        };
+        for t in [0.01, 0.05, 0.2] {
+            let toward: Vec<f64> = h.iter().zip(&raw).map(|(a, b)| a + t * (b - a)).collect();
+            assert!(!feasible(&toward) || cost(&toward) >= cost(&h) - 1e-6);
+        }
     }
 }

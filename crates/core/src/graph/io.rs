@@ -92,6 +92,11 @@ pub enum GraphFileError {
 pub struct BuildOptions {
     /// Folder of SRTM `.hgt` tiles; without it the graph has no elevation.
     pub srtm_dir: Option<std::path::PathBuf>,
+    /// Keep the smoothed DEM's grades even where a road would be steeper than its class is
+    /// built to (`elevation::profile::design_max_grade`): for a DEM accurate to a metre or
+    /// so (LiDAR), not for SRTM, whose errors on valley sides exceed the roads' grades.
+    #[serde(default)]
+    pub unlimited_grades: bool,
 }
 
 /// What the header says about where a graph came from.

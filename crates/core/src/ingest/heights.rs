@@ -6,13 +6,21 @@
 use std::path::Path;
 
 use super::{BuildError, ElevationSummary, SpotHeight};
-use crate::elevation::profile::{ROAD_SAMPLE_M, cumulative_m, local_linear, road_window_m};
+use crate::elevation::profile::{
+    ROAD_SAMPLE_M, cumulative_m, design_max_grade, limit_grades, local_linear, road_window_m,
+};
 use crate::elevation::{ElevationParams, HeightSource, SrtmTiles};
 use crate::graph::{NO_EDGE, RoadGraph, chains, edge_flags};
 use crate::vocab::LonLat;
 
 /// Heights for every shape point from the SRTM tiles in `dir` that cover the graph.
-pub(super) fn add_elevation(g: &mut RoadGraph, dir: &Path) -> Result<ElevationSummary, BuildError> {
+/// `design_limits`: keep each road within its class's design grade
+/// ([`ElevationParams::design_limits`]).
+pub(super) fn add_elevation(
+    g: &mut RoadGraph,
+    dir: &Path,
+    design_limits: bool,
+) -> Result<ElevationSummary, BuildError> {
     let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
     for p in &g.node_lonlat {
         for k in 0..2 {
@@ -25,6 +33,7 @@ pub(super) fn add_elevation(g: &mut RoadGraph, dir: &Path) -> Result<ElevationSu
         posting_m: tiles
             .posting_m()
             .unwrap_or(ElevationParams::default().posting_m),
+        design_limits,
         ..ElevationParams::default()
     };
     g.shape_elevation_m = graph_shape_elevation(g, &tiles, &params);
@@ -289,7 +298,10 @@ fn smooth_road(
             .map(|&x| local_linear(&ks, &kh, x, window))
             .collect()
     };
-    let out: Vec<Vec<f64>> = point_s.iter().map(|ps| evaluate(ps)).collect();
+    let mut out: Vec<Vec<f64>> = point_s.iter().map(|ps| evaluate(ps)).collect();
+    if params.design_limits {
+        limit_road_grades(graph, edges, &point_s, &mut out);
+    }
     // A point is measured when a ground sample lies within half a window of it; others
     // (a structure's far end, where the road ends on it) take their node's height.
     let ks: Vec<f64> = known.iter().map(|&i| sample_s[i]).collect();
@@ -307,6 +319,35 @@ fn smooth_road(
         .map(|ps| ps.iter().map(|&x| near(x)).collect())
         .collect();
     Some((out, supported))
+}
+
+/// Keeps a road's smoothed profile within the grade its class is built to
+/// ([`design_max_grade`] of each edge), over the whole road at once: the edges' shape
+/// points in travel order, each node between two edges one point.
+fn limit_road_grades(graph: &RoadGraph, edges: &[u32], point_s: &[Vec<f64>], out: &mut [Vec<f64>]) {
+    let (mut s, mut h, mut max_grade) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, &e) in edges.iter().enumerate() {
+        let skip = usize::from(i > 0);
+        let limit = design_max_grade(graph.edge_class[e as usize]);
+        for (k, (&x, &y)) in point_s[i].iter().zip(&out[i]).enumerate().skip(skip) {
+            if k > 0 {
+                max_grade.push(limit);
+            }
+            s.push(x);
+            h.push(y);
+        }
+    }
+    limit_grades(&s, &mut h, &max_grade);
+    let mut at = 0;
+    for (i, hs) in out.iter_mut().enumerate() {
+        if i > 0 {
+            at -= 1;
+        }
+        for v in hs.iter_mut() {
+            *v = h[at];
+            at += 1;
+        }
+    }
 }
 
 /// Bridges and tunnels of a road: straight between the heights at their ends (after the

@@ -374,7 +374,7 @@ fn build_inner(
     });
     if let Some(dir) = &options.srtm_dir {
         let elevation = phases.run(Phase::Elevation, n_edges, || {
-            heights::add_elevation(&mut g, dir)
+            heights::add_elevation(&mut g, dir, !options.unlimited_grades)
         })?;
         summary.elevation = Some(elevation);
         summary.has_elevation = true;

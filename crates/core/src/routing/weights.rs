@@ -744,14 +744,30 @@ impl CruiseCache<'_> {
     }
 }
 
-/// Height gained along edge `e` (end minus start), from the shape elevations; 0 without.
+/// Height gained along edge `e`, from the shape elevations with each segment's grade
+/// clipped to ±[`MAX_GRADE`] as the weights and the scored drive clip it; 0 without.
 /// What the height potential took out of an edge's weight is `potential_wh_per_m` times
-/// this: adding it back gives the edge's real energy.
+/// this: adding it back gives the edge's real energy. Clipped, because with the raw end
+/// heights a cliff where roads disagree on a node's height (andorra: 54 m down over 50 m)
+/// climbs more than its energy pays for, and that one edge set the height potential's α
+/// for the whole graph (0.26 instead of 0.70 for volt-2013), clamping a thousand descents
+/// to zero, their regeneration lost to the search.
 pub fn edge_rise_m(g: &RoadGraph, e: u32) -> f64 {
-    match g.edge_elevation_m(e) {
-        Some(h) if h.len() >= 2 => f64::from(h[h.len() - 1] - h[0]),
-        _ => 0.0,
-    }
+    let Some(heights) = g.edge_elevation_m(e).filter(|h| h.len() >= 2) else {
+        return 0.0;
+    };
+    g.edge_shape(e)
+        .windows(2)
+        .zip(heights.windows(2))
+        .map(|(w, h)| {
+            let run = crate::geometry::geodesy::haversine_m(w[0], w[1]);
+            if run <= 0.0 {
+                0.0
+            } else {
+                (f64::from(h[1] - h[0]) / run).clamp(-MAX_GRADE, MAX_GRADE) * run
+            }
+        })
+        .sum()
 }
 
 /// Speed driven on edge `e`, m/s.
@@ -821,7 +837,7 @@ impl EnergyProfile {
             }
             let v = edge_speed_mps(graph, e);
             let mut wh = 0.0;
-            let mut rise = 0.0;
+            let rise = edge_rise_m(graph, e);
             // Climbs slower than the limit, as the scored drive takes them (`cap_climbs`).
             let mut climb_s = 0.0;
             match graph.edge_elevation_m(e) {
@@ -841,7 +857,6 @@ impl EnergyProfile {
                         };
                         wh += cruise.wh_per_m(held, grade) * run;
                         climb_s += run / held - run / v;
-                        rise += dh;
                     }
                 }
                 _ => wh = cruise.wh_per_m(v, 0.0) * length_m,
