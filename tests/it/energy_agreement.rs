@@ -177,6 +177,15 @@ fn malta_pairs(n: usize) -> Vec<([f64; 2], [f64; 2])> {
         .collect()
 }
 
+/// How many pairs each extract's test drives: `ECOROUTE_AGREEMENT_PAIRS` (all 200 malta
+/// peer pairs, say, to measure with less noise), else `default`.
+fn pair_count(default: usize) -> usize {
+    std::env::var("ECOROUTE_AGREEMENT_PAIRS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 /// `n` node pairs 1–12 km apart as the crow flies, from a fixed seed, each both ways.
 pub(crate) fn seeded_pairs(g: &ecoroute::graph::RoadGraph, n: usize) -> Vec<([f64; 2], [f64; 2])> {
     let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -203,11 +212,11 @@ pub(crate) fn seeded_pairs(g: &ecoroute::graph::RoadGraph, n: usize) -> Vec<([f6
 #[test]
 fn energy_path_is_the_least_energy_candidate_on_malta() {
     let engine = malta_engine();
-    let pairs = malta_pairs(80);
+    let pairs = malta_pairs(pair_count(80));
     for vehicle in ["volt-2013", "bolt-2017"] {
         let t = run_pairs(&engine, &pairs, vehicle);
         t.print(&format!("malta {vehicle}"));
-        assert!(t.pairs >= 70, "{} pairs routed", t.pairs);
+        assert!(8 * t.pairs >= 7 * pairs.len(), "{} pairs routed", t.pairs);
         assert!(
             t.agree as f64 >= 0.5 * t.pairs as f64,
             "agreement {}/{}",
@@ -226,12 +235,12 @@ fn energy_path_is_the_least_energy_candidate_in_andorra() {
     let (g, _) = build_from_file(Path::new(ANDORRA), &options, &mut NoProgress)
         .unwrap_or_else(|e| panic!("{e}"));
     let g = Arc::new(g);
-    let pairs = seeded_pairs(&g, 40);
+    let pairs = seeded_pairs(&g, pair_count(80) / 2);
     let engine = RouteEngine::new(g).unwrap_or_else(|e| panic!("{e}"));
     for vehicle in ["volt-2013", "bolt-2017"] {
         let t = run_pairs(&engine, &pairs, vehicle);
         t.print(&format!("andorra {vehicle}"));
-        assert!(t.pairs >= 60, "{} pairs routed", t.pairs);
+        assert!(4 * t.pairs >= 3 * pairs.len(), "{} pairs routed", t.pairs);
         assert!(
             t.agree as f64 >= 0.5 * t.pairs as f64,
             "agreement {}/{}",

@@ -95,10 +95,19 @@ pub fn design_max_grade(class: RoadClass) -> f64 {
 /// segments, swept forwards then backwards (each segment's constraint projects exactly in
 /// closed form), until no height moves by more than a millimetre.
 pub fn limit_grades(s: &[f64], h: &mut [f64], max_grade: &[f64]) {
+    limit_grades_holding(s, h, max_grade, &[]);
+}
+
+/// [`limit_grades`] with the points where `fixed` is true held at their heights (a road's
+/// nodes, once the roads meeting there agree on them): only the others move. A segment
+/// between two held points stays as it is. `fixed` may be empty (nothing held).
+pub fn limit_grades_holding(s: &[f64], h: &mut [f64], max_grade: &[f64], fixed: &[bool]) {
     let n = h.len();
-    if n < 2 || s.len() != n || max_grade.len() + 1 != n {
+    if n < 2 || s.len() != n || max_grade.len() + 1 != n || !(fixed.is_empty() || fixed.len() == n)
+    {
         return;
     }
+    let held = |i: usize| fixed.get(i).copied().unwrap_or(false);
     let span = |j: usize| {
         let a = if j > 0 { s[j] - s[j - 1] } else { 0.0 };
         let b = if j + 1 < n { s[j + 1] - s[j] } else { 0.0 };
@@ -108,7 +117,7 @@ pub fn limit_grades(s: &[f64], h: &mut [f64], max_grade: &[f64]) {
     let cap: Vec<f64> = (0..n - 1)
         .map(|j| max_grade[j].max(0.0) * (s[j + 1] - s[j]).max(0.0))
         .collect();
-    if (0..n - 1).all(|j| (h[j + 1] - h[j]).abs() <= cap[j]) {
+    if (0..n - 1).all(|j| (h[j + 1] - h[j]).abs() <= cap[j] || (held(j) && held(j + 1))) {
         return;
     }
     // Dykstra's increments, one pair per segment.
@@ -117,12 +126,21 @@ pub fn limit_grades(s: &[f64], h: &mut [f64], max_grade: &[f64]) {
         let (a, b) = (h[j] + inc[j][0], h[j + 1] + inc[j][1]);
         let rise = b - a;
         let excess = rise.abs() - cap[j];
-        let (a2, b2) = if excess > 0.0 {
-            // Move the two ends towards each other in inverse proportion to their weights.
-            let shift = excess * rise.signum() / (w[j] + w[j + 1]);
-            (a + shift * w[j + 1], b - shift * w[j])
-        } else {
+        let (a2, b2) = if excess <= 0.0 {
             (a, b)
+        } else {
+            let shift = excess * rise.signum();
+            match (held(j), held(j + 1)) {
+                (true, true) => (a, b),
+                (true, false) => (a, b - shift),
+                (false, true) => (a + shift, b),
+                // Move the two ends towards each other in inverse proportion to their
+                // weights.
+                (false, false) => {
+                    let shift = shift / (w[j] + w[j + 1]);
+                    (a + shift * w[j + 1], b - shift * w[j])
+                }
+            }
         };
         inc[j] = [a - a2, b - b2];
         let moved = (h[j] - a2).abs().max((h[j + 1] - b2).abs());
@@ -519,5 +537,35 @@ mod tests {
             let toward: Vec<f64> = h.iter().zip(&raw).map(|(a, b)| a + t * (b - a)).collect();
             assert!(!feasible(&toward) || cost(&toward) >= cost(&h) - 1e-6);
         }
+    }
+
+    #[test]
+    fn limit_grades_holding_moves_only_the_free_points() {
+        // A road bent to its node: 12 m down over the last 40 m of a 200 m road on the
+        // level, the end held; 10 % allowed. The end stays, the road before it takes the
+        // slope, and a segment between two held points is left as it is.
+        let s: Vec<f64> = (0..=20).map(|i| 10.0 * f64::from(i)).collect();
+        let mut h: Vec<f64> = s
+            .iter()
+            .map(|&x| {
+                if x <= 160.0 {
+                    0.0
+                } else {
+                    -12.0 * (x - 160.0) / 40.0
+                }
+            })
+            .collect();
+        let mut fixed = vec![false; 21];
+        fixed[0] = true;
+        fixed[20] = true;
+        limit_grades_holding(&s, &mut h, &[0.10; 20], &fixed);
+        assert_eq!(h[0], 0.0);
+        assert_eq!(h[20], -12.0);
+        for w in h.windows(2) {
+            assert!((w[1] - w[0]).abs() <= 1.0 + 1e-3, "{h:?}");
+        }
+        let mut cliff = vec![0.0, 30.0];
+        limit_grades_holding(&[0.0, 10.0], &mut cliff, &[0.10], &[true, true]);
+        assert_eq!(cliff, vec![0.0, 30.0]);
     }
 }

@@ -7,7 +7,8 @@ use std::path::Path;
 
 use super::{BuildError, ElevationSummary, SpotHeight};
 use crate::elevation::profile::{
-    ROAD_SAMPLE_M, cumulative_m, design_max_grade, limit_grades, local_linear, road_window_m,
+    ROAD_SAMPLE_M, cumulative_m, design_max_grade, limit_grades, limit_grades_holding,
+    local_linear, road_window_m,
 };
 use crate::elevation::{ElevationParams, HeightSource, SrtmTiles};
 use crate::graph::{NO_EDGE, RoadGraph, chains, edge_flags};
@@ -188,6 +189,9 @@ pub fn graph_shape_elevation(
         };
         bend_to_nodes(graph, road, &mut heights, &node_h, params, ramp);
         hang_structures(graph, &road.edges, &mut heights);
+        if params.design_limits {
+            limit_between_nodes(graph, &road.edges, &mut heights);
+        }
         for (i, &e) in road.edges.iter().enumerate() {
             let range = graph.edge_shape_start[e as usize] as usize
                 ..graph.edge_shape_start[e as usize + 1] as usize;
@@ -340,6 +344,45 @@ fn limit_road_grades(graph: &RoadGraph, edges: &[u32], point_s: &[Vec<f64>], out
     limit_grades(&s, &mut h, &max_grade);
     let mut at = 0;
     for (i, hs) in out.iter_mut().enumerate() {
+        if i > 0 {
+            at -= 1;
+        }
+        for v in hs.iter_mut() {
+            *v = h[at];
+            at += 1;
+        }
+    }
+}
+
+/// The design limits again once a road is bent to its nodes' heights: a road meeting a
+/// higher-class one whose smoothed height there differs by metres was bent over its
+/// window, or over half its length when shorter, and could come out far steeper than its
+/// class allows. The nodes and the structures' points hold; the ground between moves.
+fn limit_between_nodes(graph: &RoadGraph, edges: &[u32], heights: &mut [Vec<f64>]) {
+    let (mut s, mut h, mut max_grade, mut fixed) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut s0 = 0.0;
+    for (i, &e) in edges.iter().enumerate() {
+        let cum = cumulative_m(graph.edge_shape(e));
+        let limit = design_max_grade(graph.edge_class[e as usize]);
+        let structure =
+            graph.edge_flags[e as usize] & (edge_flags::BRIDGE | edge_flags::TUNNEL) != 0;
+        let last = cum.len() - 1;
+        for (k, (&c, &y)) in cum.iter().zip(&heights[i]).enumerate() {
+            if i > 0 && k == 0 {
+                continue;
+            }
+            if k > 0 {
+                max_grade.push(limit);
+            }
+            s.push(s0 + c);
+            h.push(y);
+            fixed.push(k == 0 || k == last || structure);
+        }
+        s0 += cum[last];
+    }
+    limit_grades_holding(&s, &mut h, &max_grade, &fixed);
+    let mut at = 0;
+    for (i, hs) in heights.iter_mut().enumerate() {
         if i > 0 {
             at -= 1;
         }
