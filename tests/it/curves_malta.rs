@@ -1,9 +1,10 @@
 //! Curves on the real malta graph (`../shared/osm/malta.osm.pbf`), found along whole roads:
 //! the St Paul's Bay bypass bend (14.391, 35.943) is one corner of about 110° at R 70–110 m
 //! on a route that drives it (measured 126° at R 71 m, the bend's vertices summed from
-//! straight to straight), and no curve lies below a car's 5 m turning radius: 2.0 % are
-//! drawn at it or tighter (service aisles, street corners drawn with vertices a few metres
-//! apart; the aim of 0.5 % is missed, see docs/model.md).
+//! straight to straight), and no curve lies below a car's 5 m turning radius: 1.0 % are
+//! driven at it (drawn at 5 m or tighter even with the lane's slack: service aisles,
+//! street corners drawn with vertices a few metres apart; 2.0 % before the slack; the
+//! issue's aim of 0.5 % is missed, see docs/model.md).
 //! `-- --nocapture` prints the figures docs/model.md quotes.
 
 use crate::common::{malta, malta_engine};
@@ -35,7 +36,7 @@ fn malta_curves_the_st_pauls_bay_bend_and_no_floor() {
     );
     assert_eq!(below_5, 0);
     assert!(
-        (at_5 as f64) < 0.025 * radii.len() as f64,
+        (at_5 as f64) < 0.015 * radii.len() as f64,
         "{at_5} of {}",
         radii.len()
     );

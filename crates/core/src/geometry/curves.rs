@@ -868,6 +868,25 @@ pub fn fit_loop(shape_lonlat: &[[f64; 2]]) -> Option<LoopFit> {
     })
 }
 
+/// How far (m) a car's path may stray from a road's drawn centre line within its lane: a
+/// 3–3.5 m lane less a 1.8 m car leaves 0.6–0.85 m either side; half a metre keeps a
+/// margin.
+pub const LANE_SLACK_M: f64 = 0.5;
+
+/// The radius a car drives through a bend drawn at `radius_m` turning `angle_deg` (the
+/// whole bend, straight to straight), using [`LANE_SLACK_M`] of its lane: the widest arc
+/// tangent to both straights whose apex stays within the slack of the drawn arc's,
+/// `R + w / (sec(θ/2) − 1)`. A drawn jog of 20° over two metres (R 5 m) is driven at
+/// R 37 m, not at walking pace; a 90° street corner gains 1.2 m; a hairpin or a ring
+/// (θ ≥ 179°) nothing.
+pub fn driven_radius_m(radius_m: f64, angle_deg: f64) -> f64 {
+    let half = angle_deg.abs().to_radians() / 2.0;
+    if !(1e-6..179f64.to_radians() / 2.0).contains(&half) {
+        return radius_m;
+    }
+    radius_m + LANE_SLACK_M / (1.0 / half.cos() - 1.0)
+}
+
 /// Vertices next to a kink that turn less than this count as straight road.
 const STRAIGHT_VERTEX_DEG: f64 = 2.0;
 
@@ -2026,5 +2045,24 @@ pub(crate) mod tests {
             .collect();
         let r = fit_circle(&pts).unwrap_or(0.0);
         assert!((r - 37.0).abs() < 1e-6, "{r}");
+    }
+
+    #[test]
+    fn a_car_drives_a_bend_wider_than_its_centre_line_by_its_lane() {
+        // 90°: the apex of an arc R sits R·(√2 − 1) inside the corner; half a metre of
+        // slack widens the arc by 0.5 / 0.414 = 1.21 m.
+        assert!((driven_radius_m(5.0, 90.0) - 6.207).abs() < 1e-3);
+        // A 20° jog drawn at R 5 m is driven at R 37.4 m; the sign of the turn does not
+        // matter; a hairpin, a ring and a straight stay as drawn.
+        assert!((driven_radius_m(5.0, -20.0) - 37.41).abs() < 0.01);
+        assert_eq!(driven_radius_m(15.0, 179.5), 15.0);
+        assert_eq!(driven_radius_m(15.0, 360.0), 15.0);
+        assert_eq!(driven_radius_m(15.0, 0.0), 15.0);
+        // The widened arc's apex is within the slack of the drawn arc's.
+        for (r, a) in [(5.0f64, 30.0f64), (40.0, 60.0), (200.0, 10.0)] {
+            let k = 1.0 / (a.to_radians() / 2.0).cos() - 1.0;
+            let apart = (driven_radius_m(r, a) - r) * k;
+            assert!((apart - LANE_SLACK_M).abs() < 1e-9, "{r} {a}: {apart}");
+        }
     }
 }

@@ -3,7 +3,9 @@
 use rayon::prelude::*;
 
 use super::BuildSummary;
-use crate::geometry::curves::{CurveParams, detect_curves, fit_loop, reverse_curves};
+use crate::geometry::curves::{
+    CurveParams, detect_curves, driven_radius_m, fit_loop, reverse_curves,
+};
 use crate::geometry::geodesy::LocalProjection;
 use crate::graph::{EdgeCurve, NO_EDGE, RoadGraph, Side, chains};
 
@@ -53,6 +55,10 @@ pub(super) fn add_curves(g: &mut RoadGraph, summary: &mut BuildSummary) {
         g.edge_curve_start.push(g.curves.len() as u32);
     }
 }
+
+/// Drawn radii below this are taken as this (a centre line drawn with vertices centimetres
+/// apart); the car's turning radius applies to the driven path after.
+const DRAWN_MIN_RADIUS_M: f64 = 0.5;
 
 /// A piece shorter than this share of its bend goes to the bend's longest piece: a bend
 /// that just reaches over a node is not cut into a sliver.
@@ -114,7 +120,15 @@ fn chain_curves(
         }
         return out;
     }
-    for c in detect_curves(&shape, params) {
+    // The drawn radius, unfloored: the car's turning radius bounds the path it drives,
+    // which the lane lets it take wider than the centre line (`driven_radius_m`).
+    let drawn = CurveParams {
+        min_radius_m: DRAWN_MIN_RADIUS_M,
+        ..*params
+    };
+    for mut c in detect_curves(&shape, &drawn) {
+        c.radius_m = driven_radius_m(f64::from(c.radius_m), f64::from(c.angle_deg))
+            .max(params.min_radius_m) as f32;
         let half = f64::from(c.arc_length_m) / 2.0;
         let (from, to) = (f64::from(c.offset_m) - half, f64::from(c.offset_m) + half);
         let arc = (to - from).max(1e-9);
