@@ -192,9 +192,9 @@ fn the_climb_to_pas_de_la_casa_costs_far_more_than_the_descent_back() {
 #[test]
 fn the_energy_route_on_a_hilly_pair_goes_round_the_hill_the_flat_graph_climbs() {
     // From Canillo's slopes above the CG-2 (1.5805, 42.5647) to Andorra la Vella's west
-    // side (20.7 km): on the real terrain the energy route takes 157 Wh, the flat graph's
-    // route 355 Wh; it climbs less on the way (1124 against 1582 Wh of grade). Without
-    // heights the flat graph's route is the cheaper one (3215 against 3346 Wh).
+    // side (20.7 km): on the real terrain the energy route takes 129 Wh, the flat graph's
+    // route 311 Wh; it climbs less on the way (1124 against 1582 Wh of grade). Without
+    // heights the flat graph's route is the cheaper one (3206 against 3354 Wh).
     // Found by scanning 6 000 seeded random andorra node pairs when the grades were kept
     // within the roads' design limits (docs/model.md, "Grades"): the pair before (above
     // La Massana down to Andorra la Vella) no longer differs so.

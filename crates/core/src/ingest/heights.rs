@@ -7,8 +7,8 @@ use std::path::Path;
 
 use super::{BuildError, ElevationSummary, SpotHeight};
 use crate::elevation::profile::{
-    ROAD_SAMPLE_M, cumulative_m, design_max_grade, limit_grades, limit_grades_holding,
-    local_linear, road_window_m,
+    ROAD_SAMPLE_M, cumulative_m, design_max_grade, limit_grades_holding, local_linear,
+    road_window_m,
 };
 use crate::elevation::{ElevationParams, HeightSource, SrtmTiles};
 use crate::graph::{NO_EDGE, RoadGraph, chains, edge_flags};
@@ -190,7 +190,7 @@ pub fn graph_shape_elevation(
         bend_to_nodes(graph, road, &mut heights, &node_h, params, ramp);
         hang_structures(graph, &road.edges, &mut heights);
         if params.design_limits {
-            limit_between_nodes(graph, &road.edges, &mut heights);
+            limit_road(graph, &road.edges, &mut heights, NodesHeld::Yes);
         }
         for (i, &e) in road.edges.iter().enumerate() {
             let range = graph.edge_shape_start[e as usize] as usize
@@ -304,7 +304,7 @@ fn smooth_road(
     };
     let mut out: Vec<Vec<f64>> = point_s.iter().map(|ps| evaluate(ps)).collect();
     if params.design_limits {
-        limit_road_grades(graph, edges, &point_s, &mut out);
+        limit_road(graph, edges, &mut out, NodesHeld::No);
     }
     // A point is measured when a ground sample lies within half a window of it; others
     // (a structure's far end, where the road ends on it) take their node's height.
@@ -325,40 +325,15 @@ fn smooth_road(
     Some((out, supported))
 }
 
-/// Keeps a road's smoothed profile within the grade its class is built to
-/// ([`design_max_grade`] of each edge), over the whole road at once: the edges' shape
-/// points in travel order, each node between two edges one point.
-fn limit_road_grades(graph: &RoadGraph, edges: &[u32], point_s: &[Vec<f64>], out: &mut [Vec<f64>]) {
-    let (mut s, mut h, mut max_grade) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, &e) in edges.iter().enumerate() {
-        let skip = usize::from(i > 0);
-        let limit = design_max_grade(graph.edge_class[e as usize]);
-        for (k, (&x, &y)) in point_s[i].iter().zip(&out[i]).enumerate().skip(skip) {
-            if k > 0 {
-                max_grade.push(limit);
-            }
-            s.push(x);
-            h.push(y);
-        }
-    }
-    limit_grades(&s, &mut h, &max_grade);
-    let mut at = 0;
-    for (i, hs) in out.iter_mut().enumerate() {
-        if i > 0 {
-            at -= 1;
-        }
-        for v in hs.iter_mut() {
-            *v = h[at];
-            at += 1;
-        }
-    }
-}
-
-/// The design limits again once a road is bent to its nodes' heights: a road meeting a
-/// higher-class one whose smoothed height there differs by metres was bent over its
-/// window, or over half its length when shorter, and could come out far steeper than its
-/// class allows. The nodes and the structures' points hold; the ground between moves.
-fn limit_between_nodes(graph: &RoadGraph, edges: &[u32], heights: &mut [Vec<f64>]) {
+/// Keeps a road's heights (per edge, its shape points in travel order) within the grade
+/// each edge's class is built to ([`design_max_grade`]), over the whole road at once, each
+/// node between two edges one point. Twice per road: on the smoothed profile
+/// ([`NodesHeld::No`]), and once the road is bent to its nodes' heights
+/// ([`NodesHeld::Yes`]): a road meeting a higher-class one whose smoothed height there
+/// differs by metres was bent over its window, or over half its length when shorter, and
+/// could come out far steeper than its class allows; then the nodes and the structures'
+/// points hold and only the ground between moves.
+fn limit_road(graph: &RoadGraph, edges: &[u32], heights: &mut [Vec<f64>], held: NodesHeld) {
     let (mut s, mut h, mut max_grade, mut fixed) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut s0 = 0.0;
     for (i, &e) in edges.iter().enumerate() {
@@ -376,7 +351,7 @@ fn limit_between_nodes(graph: &RoadGraph, edges: &[u32], heights: &mut [Vec<f64>
             }
             s.push(s0 + c);
             h.push(y);
-            fixed.push(k == 0 || k == last || structure);
+            fixed.push(held == NodesHeld::Yes && (k == 0 || k == last || structure));
         }
         s0 += cum[last];
     }
@@ -391,6 +366,13 @@ fn limit_between_nodes(graph: &RoadGraph, edges: &[u32], heights: &mut [Vec<f64>
             at += 1;
         }
     }
+}
+
+/// Whether [`limit_road`] holds a road's nodes and structures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum NodesHeld {
+    No,
+    Yes,
 }
 
 /// Bridges and tunnels of a road: straight between the heights at their ends (after the
