@@ -34,6 +34,10 @@ pub struct Args {
     /// `--osm` (the embedded default brings its own).
     #[arg(long, env = "ECOROUTE_SRTM", requires = "osm")]
     pub srtm: Option<PathBuf>,
+    /// Keep the smoothed DEM's grades of the graph built from `--osm` where a road comes
+    /// out steeper than its class is built to (as `ecoroute build --unlimited-grades`)
+    #[arg(long = "unlimited-grades", requires = "srtm")]
+    pub unlimited_grades: bool,
     /// The map page's base map: a raster tile server's URL template (`{z}/{x}/{y}`, as
     /// Leaflet takes it). Without it the page draws the road graph itself, offline.
     #[arg(long, env = "ECOROUTE_TILE_URL")]
@@ -176,14 +180,18 @@ pub fn load_graph(args: &Args) -> anyhow::Result<(RoadGraph, String)> {
             (path, Some(dir), label)
         }
     };
-    let graph = build_from_extract(&path, srtm)?;
+    let graph = build_from_extract(&path, srtm, args.unlimited_grades)?;
     Ok((graph, label))
 }
 
-fn build_from_extract(path: &Path, srtm_dir: Option<PathBuf>) -> anyhow::Result<RoadGraph> {
+fn build_from_extract(
+    path: &Path,
+    srtm_dir: Option<PathBuf>,
+    unlimited_grades: bool,
+) -> anyhow::Result<RoadGraph> {
     let options = crate::ingest::BuildOptions {
         srtm_dir,
-        ..Default::default()
+        unlimited_grades,
     };
     let (graph, _summary) =
         crate::ingest::build_from_file(path, &options, &mut crate::ingest::NoProgress)

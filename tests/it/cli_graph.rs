@@ -132,3 +132,21 @@ fn a_damaged_graph_file_is_a_clear_error() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/x.osm.pbf"));
 }
+
+#[test]
+fn unlimited_grades_without_heights_is_a_usage_error() {
+    // The flag only means something for a graph built with SRTM heights: asked for without
+    // `--srtm`, `build` and `serve` refuse before reading anything.
+    let dir = tempfile::tempdir().unwrap();
+    let graph = dir.path().join("town.graph").display().to_string();
+    for args in [
+        vec!["build", TOWN, "-o", &graph, "--unlimited-grades"],
+        vec!["serve", "--osm", TOWN, "--unlimited-grades"],
+    ] {
+        let out = ecoroute(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--srtm"), "{args:?}: {err}");
+    }
+    assert!(!Path::new(&graph).exists());
+}
